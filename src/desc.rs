@@ -1,0 +1,169 @@
+//! The simulation description: every setting with its documented default, validated at create.
+
+use crate::error::{check_finite, Error, Result};
+
+/// How particle and grid velocities are exchanged.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Transfer {
+    /// FLIP/PIC blend with `SimDesc::flip_ratio` (Zhu & Bridson 2005).
+    FlipPic,
+    /// Affine particle-in-cell (Jiang et al. 2015): stable, less noisy, a little more dissipative.
+    Apic,
+}
+
+/// Everything a simulation is created with. Units are SI: metres, seconds, kilograms.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SimDesc {
+    /// Lower corner of the simulated box (m). Default (0, 0, 0).
+    pub domain_min: [f32; 3],
+    /// Upper corner (m), rounded up to whole cells. Default (1, 1, 1).
+    pub domain_max: [f32; 3],
+    /// Grid cell size (m). Default 1/32.
+    pub cell_size: f32,
+    /// Gravity (m/s^2). Default (0, -9.81, 0).
+    pub gravity: [f32; 3],
+    /// Worker threads: 0 = one per core (default), 1 = the caller's thread only.
+    pub worker_count: u32,
+    /// Seed of every random number the simulation draws. Default 0.
+    pub seed: u64,
+    /// Budget of water particles; emitters and reseeding stop at it. Default 16 M.
+    pub max_water_particles: u32,
+    /// Most substeps one `step` takes. Default 8.
+    pub max_substeps: u32,
+    /// Largest CFL number a substep may run at: max particle speed * substep / cell size. Default 2.
+    pub max_cfl: f32,
+    /// Largest `dt` that `step` accepts (s). Default 0.1.
+    pub max_dt: f32,
+    /// FLIP share of the FLIP/PIC blend, in [0, 1]. Default 0.95.
+    pub flip_ratio: f32,
+    /// Velocity transfer. Default `Transfer::FlipPic`.
+    pub transfer: Transfer,
+    /// Particles seeded per cell (and the density reseeding keeps). Default 8.
+    pub particles_per_cell: u32,
+    /// Liquid density (kg/m^3). Default 1000.
+    pub density: f32,
+    /// Relative residual (max norm) the pressure solve stops at. Default 1e-6.
+    pub pressure_tolerance: f32,
+    /// Most PCG iterations per solve. Default 1000.
+    pub max_pressure_iterations: u32,
+    /// Refill holes and thin over-full cells every step. Default true.
+    pub reseed: bool,
+    /// Strength in [0, 1] of the pass that pushes apart particles closer than their rest spacing
+    /// (against FLIP clumping); 0 turns it off. Default 0.5.
+    pub particle_separation: f32,
+}
+
+impl Default for SimDesc {
+    fn default() -> Self {
+        SimDesc {
+            domain_min: [0.0; 3],
+            domain_max: [1.0; 3],
+            cell_size: 1.0 / 32.0,
+            gravity: [0.0, -9.81, 0.0],
+            worker_count: 0,
+            seed: 0,
+            max_water_particles: 16 << 20,
+            max_substeps: 8,
+            max_cfl: 2.0,
+            max_dt: 0.1,
+            flip_ratio: 0.95,
+            transfer: Transfer::FlipPic,
+            particles_per_cell: 8,
+            density: 1000.0,
+            pressure_tolerance: 1e-6,
+            max_pressure_iterations: 1000,
+            reseed: true,
+            particle_separation: 0.5,
+        }
+    }
+}
+
+/// Grid cells at most (about 4 GiB of grid and particle data at 8 particles a cell).
+pub const MAX_CELLS: usize = 64 << 20;
+
+impl SimDesc {
+    /// Grid resolution the description gives (cells per axis).
+    pub fn resolution(&self) -> [usize; 3] {
+        [0, 1, 2].map(|a| {
+            let e = (self.domain_max[a] - self.domain_min[a]) / self.cell_size;
+            (e - 1e-4).ceil().max(1.0) as usize
+        })
+    }
+
+    /// Checks every field; the message names the field and the accepted range.
+    pub fn validate(&self) -> Result<()> {
+        check_finite("domain_min", &self.domain_min)?;
+        check_finite("domain_max", &self.domain_max)?;
+        check_finite("gravity", &self.gravity)?;
+        let pos = |name: &str, v: f32| {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err(Error::invalid(format!(
+                    "{name} must be finite and > 0, got {v}"
+                )))
+            }
+        };
+        pos("cell_size (m)", self.cell_size)?;
+        pos("max_cfl", self.max_cfl)?;
+        pos("max_dt (s)", self.max_dt)?;
+        pos("density (kg/m^3)", self.density)?;
+        for a in 0..3 {
+            if self.domain_max[a] <= self.domain_min[a] {
+                return Err(Error::invalid(format!(
+                    "domain_max[{a}] = {} must be greater than domain_min[{a}] = {}",
+                    self.domain_max[a], self.domain_min[a]
+                )));
+            }
+        }
+        let n = self.resolution();
+        if n.iter().any(|&v| v < 2) {
+            return Err(Error::invalid(format!(
+                "the grid must be at least 2 cells along each axis, got {n:?}: make cell_size smaller or the domain larger"
+            )));
+        }
+        let cells = n.iter().map(|&v| v as u128).product::<u128>();
+        if cells > MAX_CELLS as u128 {
+            return Err(Error::new(
+                crate::ErrorKind::CapacityExceeded,
+                format!(
+                    "the grid would have {cells} cells ({n:?}), more than the {MAX_CELLS} allowed: make cell_size larger"
+                ),
+            ));
+        }
+        if !(0.0..=1.0).contains(&self.flip_ratio) {
+            return Err(Error::invalid(format!(
+                "flip_ratio must be in [0, 1], got {}",
+                self.flip_ratio
+            )));
+        }
+        if !(self.pressure_tolerance > 0.0 && self.pressure_tolerance < 1.0) {
+            return Err(Error::invalid(format!(
+                "pressure_tolerance must be in (0, 1), got {}",
+                self.pressure_tolerance
+            )));
+        }
+        if !(0.0..=1.0).contains(&self.particle_separation) {
+            return Err(Error::invalid(format!(
+                "particle_separation must be in [0, 1], got {}",
+                self.particle_separation
+            )));
+        }
+        if self.max_substeps == 0 || self.max_substeps > 1000 {
+            return Err(Error::invalid(format!(
+                "max_substeps must be in 1..=1000, got {}",
+                self.max_substeps
+            )));
+        }
+        if self.max_pressure_iterations == 0 {
+            return Err(Error::invalid("max_pressure_iterations must be at least 1"));
+        }
+        if self.particles_per_cell == 0 || self.particles_per_cell > 64 {
+            return Err(Error::invalid(format!(
+                "particles_per_cell must be in 1..=64, got {}",
+                self.particles_per_cell
+            )));
+        }
+        Ok(())
+    }
+}

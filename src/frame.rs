@@ -1,0 +1,43 @@
+//! WaterFrame: the read-only view of the water that every foam stage takes. It depends on nothing
+//! in `water/`, so the foam side can run on water the host simulates itself.
+
+use crate::math::Vec3;
+
+/// A velocity field that can be sampled anywhere (the FLIP grid, or a host's own).
+pub trait VelocityField: Sync {
+    fn sample(&self, p: &Vec3) -> Vec3;
+}
+
+/// The water at the end of a step.
+#[derive(Clone, Copy)]
+pub struct WaterFrame<'a> {
+    pub positions: &'a [Vec3],
+    pub velocities: &'a [Vec3],
+    /// Velocity at the start of the step, v(t).
+    pub prev_velocities: &'a [Vec3],
+    /// Non-gravitational force m (v(t+dt) - v(t)) / dt - m g (N).
+    pub forces: &'a [Vec3],
+    /// |v(t+dt) - v(t)| / dt (m/s^2), Sec. 3.1.1.
+    pub accelerations: &'a [f32],
+    /// Stable ids, unique over the simulation's life.
+    pub ids: &'a [u64],
+    /// Mass of one water particle (kg).
+    pub particle_mass: f32,
+    /// Radius of one water particle (m).
+    pub particle_radius: f32,
+    /// Grid cell size (m).
+    pub cell_size: f32,
+    /// The step that produced this frame (s).
+    pub dt: f32,
+    pub gravity: Vec3,
+    pub velocity_field: &'a dyn VelocityField,
+}
+
+impl WaterFrame<'_> {
+    pub fn len(&self) -> usize {
+        self.positions.len()
+    }
+    pub fn is_empty(&self) -> bool {
+        self.positions.is_empty()
+    }
+}

@@ -1,0 +1,231 @@
+//! The simulation's own worker threads, and the few parallel loop shapes every stage uses.
+//!
+//! Every loop is cut into chunks whose size depends only on the data, never on the worker count, and
+//! per-chunk results are combined in chunk order: results are bit-identical for any worker count.
+//! With one worker nothing is spawned and every loop runs on the caller's thread.
+
+use crate::error::{Error, Result};
+use rayon::prelude::*;
+use std::ops::Range;
+use std::sync::Mutex;
+use std::thread::JoinHandle;
+
+/// Default chunk length for per-particle loops.
+pub const CHUNK: usize = 4096;
+
+/// Worker threads owned by one simulation (joined on drop, so a host may unload the library).
+pub struct Exec {
+    pool: Option<rayon::ThreadPool>,
+    handles: Mutex<Vec<JoinHandle<()>>>,
+    threads: usize,
+}
+
+impl Exec {
+    /// `workers`: 0 = one per core, 1 = the caller's thread only, n = n threads.
+    pub fn new(workers: u32) -> Result<Exec> {
+        let threads = match workers {
+            0 => std::thread::available_parallelism()
+                .map(|n| n.get())
+                .unwrap_or(1),
+            n => n as usize,
+        };
+        if threads > 1024 {
+            return Err(Error::invalid(format!(
+                "worker_count {workers} is too large (at most 1024)"
+            )));
+        }
+        if threads <= 1 {
+            return Ok(Exec {
+                pool: None,
+                handles: Mutex::new(Vec::new()),
+                threads: 1,
+            });
+        }
+        let handles = Mutex::new(Vec::new());
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .thread_name(|i| format!("spume-worker-{i}"))
+            .spawn_handler(|thread| {
+                let mut b = std::thread::Builder::new();
+                if let Some(name) = thread.name() {
+                    b = b.name(name.to_owned());
+                }
+                let h = b.spawn(|| thread.run())?;
+                handles.lock().unwrap_or_else(|e| e.into_inner()).push(h);
+                Ok(())
+            })
+            .build()
+            .map_err(|e| {
+                Error::invalid(format!("could not start {threads} worker threads: {e}"))
+            })?;
+        Ok(Exec {
+            pool: Some(pool),
+            handles,
+            threads,
+        })
+    }
+
+    /// Number of threads that run loops (1 = the caller's only).
+    pub fn threads(&self) -> usize {
+        self.threads
+    }
+
+    /// Runs `f` inside the pool (or directly when serial).
+    pub fn install<R: Send>(&self, f: impl FnOnce() -> R + Send) -> R {
+        match &self.pool {
+            Some(p) => p.install(f),
+            None => f(),
+        }
+    }
+
+    /// Runs two closures, in parallel when there are workers.
+    pub fn join<A: Send, B: Send>(
+        &self,
+        a: impl FnOnce() -> A + Send,
+        b: impl FnOnce() -> B + Send,
+    ) -> (A, B) {
+        match &self.pool {
+            Some(p) => p.install(|| rayon::join(a, b)),
+            None => (a(), b()),
+        }
+    }
+
+    /// `f(start, chunk)` over `data` cut into chunks of `chunk` elements.
+    pub fn chunks_mut<T: Send>(
+        &self,
+        data: &mut [T],
+        chunk: usize,
+        f: impl Fn(usize, &mut [T]) + Sync + Send,
+    ) {
+        let chunk = chunk.max(1);
+        match &self.pool {
+            Some(p) => p.install(|| {
+                data.par_chunks_mut(chunk)
+                    .enumerate()
+                    .for_each(|(i, c)| f(i * chunk, c))
+            }),
+            None => data
+                .chunks_mut(chunk)
+                .enumerate()
+                .for_each(|(i, c)| f(i * chunk, c)),
+        }
+    }
+
+    /// Like `chunks_mut` over two slices of equal length cut at the same places.
+    pub fn chunks_mut2<A: Send, B: Send>(
+        &self,
+        a: &mut [A],
+        b: &mut [B],
+        chunk: usize,
+        f: impl Fn(usize, &mut [A], &mut [B]) + Sync + Send,
+    ) {
+        debug_assert_eq!(a.len(), b.len());
+        let chunk = chunk.max(1);
+        match &self.pool {
+            Some(p) => p.install(|| {
+                a.par_chunks_mut(chunk)
+                    .zip(b.par_chunks_mut(chunk))
+                    .enumerate()
+                    .for_each(|(i, (x, y))| f(i * chunk, x, y))
+            }),
+            None => a
+                .chunks_mut(chunk)
+                .zip(b.chunks_mut(chunk))
+                .enumerate()
+                .for_each(|(i, (x, y))| f(i * chunk, x, y)),
+        }
+    }
+
+    /// Like `chunks_mut` over three slices of equal length cut at the same places.
+    pub fn chunks_mut3<A: Send, B: Send, C: Send>(
+        &self,
+        a: &mut [A],
+        b: &mut [B],
+        c: &mut [C],
+        chunk: usize,
+        f: impl Fn(usize, &mut [A], &mut [B], &mut [C]) + Sync + Send,
+    ) {
+        debug_assert!(a.len() == b.len() && b.len() == c.len());
+        let chunk = chunk.max(1);
+        match &self.pool {
+            Some(p) => p.install(|| {
+                a.par_chunks_mut(chunk)
+                    .zip(b.par_chunks_mut(chunk))
+                    .zip(c.par_chunks_mut(chunk))
+                    .enumerate()
+                    .for_each(|(i, ((x, y), z))| f(i * chunk, x, y, z))
+            }),
+            None => a
+                .chunks_mut(chunk)
+                .zip(b.chunks_mut(chunk))
+                .zip(c.chunks_mut(chunk))
+                .enumerate()
+                .for_each(|(i, ((x, y), z))| f(i * chunk, x, y, z)),
+        }
+    }
+
+    /// `f(range)` for consecutive ranges of `chunk` indices covering `0..n`; results in range order.
+    pub fn map_ranges<R: Send>(
+        &self,
+        n: usize,
+        chunk: usize,
+        f: impl Fn(Range<usize>) -> R + Sync + Send,
+    ) -> Vec<R> {
+        let chunk = chunk.max(1);
+        let count = n.div_ceil(chunk);
+        let range = |i: usize| i * chunk..((i + 1) * chunk).min(n);
+        match &self.pool {
+            Some(p) => p.install(|| (0..count).into_par_iter().map(|i| f(range(i))).collect()),
+            None => (0..count).map(|i| f(range(i))).collect(),
+        }
+    }
+
+    /// `f(i)` for each `i` in `0..n`, results in order (for coarse tasks such as slabs or tiles).
+    pub fn map_tasks<R: Send>(&self, n: usize, f: impl Fn(usize) -> R + Sync + Send) -> Vec<R> {
+        match &self.pool {
+            Some(p) => p.install(|| (0..n).into_par_iter().map(&f).collect()),
+            None => (0..n).map(f).collect(),
+        }
+    }
+}
+
+impl Drop for Exec {
+    fn drop(&mut self) {
+        // Dropping the pool asks its threads to exit; joining them makes sure they have.
+        drop(self.pool.take());
+        let handles = std::mem::take(self.handles.get_mut().unwrap_or_else(|e| e.into_inner()));
+        for h in handles {
+            let _ = h.join();
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn chunked_sum_is_identical_for_any_worker_count() {
+        let data: Vec<f32> = (0..100_000)
+            .map(|i| ((i * 7919) % 1000) as f32 * 1e-3)
+            .collect();
+        let sum = |e: &Exec| -> f32 {
+            e.map_ranges(data.len(), 1000, |r| data[r].iter().sum::<f32>())
+                .iter()
+                .sum()
+        };
+        let a = sum(&Exec::new(1).unwrap());
+        let b = sum(&Exec::new(2).unwrap());
+        let c = sum(&Exec::new(3).unwrap());
+        assert_eq!(a.to_bits(), b.to_bits());
+        assert_eq!(a.to_bits(), c.to_bits());
+    }
+
+    #[test]
+    fn drop_joins_threads() {
+        let e = Exec::new(3).unwrap();
+        assert_eq!(e.threads(), 3);
+        assert_eq!(e.handles.lock().unwrap().len(), 3);
+        drop(e);
+    }
+}

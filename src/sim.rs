@@ -1,0 +1,409 @@
+//! Simulation: owns the stages and the worker threads, and runs one step in order.
+
+use crate::desc::SimDesc;
+use crate::error::{check_finite, Error, Result};
+use crate::frame::WaterFrame;
+use crate::math::motion::{matrix_from_slice, rigid_from_matrix, MatrixLayout, Motion};
+use crate::math::{Isometry3, Vec3};
+use crate::par::Exec;
+use crate::water::emitters::{Emitter, EmitterDesc, KillRegion};
+use crate::water::forces::ForceField;
+use crate::water::mesh::TriMesh;
+use crate::water::solids::{MeshSdf, Shape, Solid, SolidsAt};
+use crate::water::{Flip, WaterStats};
+use std::sync::Arc;
+
+/// Names a solid of one simulation.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct SolidId(pub u32);
+/// Names an emitter of one simulation.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct EmitterId(pub u32);
+/// Names a force field of one simulation.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct ForceFieldId(pub u32);
+/// Names a kill region of one simulation.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct KillRegionId(pub u32);
+
+/// What the last step did.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct StepStats {
+    /// Steps taken so far.
+    pub step: u64,
+    /// Simulated time after the step (s).
+    pub time: f64,
+    pub water: WaterStats,
+}
+
+/// One simulation: the water, its scene, and (later stages) its foam.
+pub struct Simulation {
+    desc: SimDesc,
+    exec: Exec,
+    water: Flip,
+    stats: StepStats,
+    last_dt: f32,
+    next_object: u32,
+}
+
+fn vec3(what: &str, v: impl Into<Vec3>) -> Result<Vec3> {
+    let v = v.into();
+    check_finite(what, v.as_slice())?;
+    Ok(v)
+}
+
+fn check_iso(t: &Isometry3<f32>) -> Result<()> {
+    check_finite("transform translation", t.translation.vector.as_slice())?;
+    check_finite("transform rotation", t.rotation.coords.as_slice())
+}
+
+fn check_box(min: Vec3, max: Vec3) -> Result<()> {
+    for a in 0..3 {
+        if max[a] <= min[a] {
+            return Err(Error::invalid(format!(
+                "box is inverted or empty along axis {a}: min {} >= max {} (pass the lower corner first)",
+                min[a], max[a]
+            )));
+        }
+    }
+    Ok(())
+}
+
+impl Simulation {
+    /// Validates the description and builds an empty scene.
+    pub fn new(desc: SimDesc) -> Result<Simulation> {
+        desc.validate()?;
+        let exec = Exec::new(desc.worker_count)?;
+        let water = Flip::new(&desc)?;
+        Ok(Simulation {
+            desc,
+            exec,
+            water,
+            stats: StepStats::default(),
+            last_dt: 0.0,
+            next_object: 1,
+        })
+    }
+
+    pub fn desc(&self) -> &SimDesc {
+        &self.desc
+    }
+
+    /// Worker threads in use (1 = the caller's thread only).
+    pub fn worker_count(&self) -> usize {
+        self.exec.threads()
+    }
+
+    /// Grid resolution (cells per axis).
+    pub fn resolution(&self) -> [usize; 3] {
+        self.water.dims.n
+    }
+
+    /// Upper corner of the domain after rounding up to whole cells.
+    pub fn domain_max(&self) -> [f32; 3] {
+        self.water.dims.max_corner().into()
+    }
+
+    /// Simulated time (s).
+    pub fn time(&self) -> f64 {
+        self.water.time
+    }
+
+    pub fn stats(&self) -> &StepStats {
+        &self.stats
+    }
+
+    fn new_id(&mut self) -> u32 {
+        let id = self.next_object;
+        self.next_object += 1;
+        id
+    }
+
+    /// Advances by `dt` seconds. Rejected, with nothing changed, if `dt` is not finite, not positive,
+    /// or above `max_dt`.
+    pub fn step(&mut self, dt: f32) -> Result<&StepStats> {
+        if !dt.is_finite() {
+            return Err(Error::invalid(format!("dt must be finite, got {dt}")));
+        }
+        if dt <= 0.0 {
+            return Err(Error::invalid(format!("dt must be > 0 s, got {dt}")));
+        }
+        if dt > self.desc.max_dt {
+            return Err(Error::invalid(format!(
+                "dt = {dt} s is above max_dt = {} s: step more often, or raise max_dt in the description",
+                self.desc.max_dt
+            )));
+        }
+        let exec = &self.exec;
+        let water = &mut self.water;
+        let ws = exec.install(|| water.step(exec, dt));
+        self.last_dt = dt;
+        self.stats = StepStats {
+            step: self.water.steps,
+            time: self.water.time,
+            water: ws,
+        };
+        Ok(&self.stats)
+    }
+
+    /// Fills a box (clipped to the domain, minus solids) with water moving at `velocity`; returns the
+    /// number of particles added.
+    pub fn add_fluid_box(
+        &mut self,
+        min: impl Into<Vec3>,
+        max: impl Into<Vec3>,
+        velocity: impl Into<Vec3>,
+    ) -> Result<usize> {
+        let (min, max) = (vec3("box min", min)?, vec3("box max", max)?);
+        let velocity = vec3("velocity", velocity)?;
+        check_box(min, max)?;
+        self.water.add_fluid_box(min, max, velocity)
+    }
+
+    fn add_solid(&mut self, shape: Shape) -> SolidId {
+        let id = self.new_id();
+        self.water.solids.push(Solid {
+            id,
+            shape,
+            motion: Motion::fixed(Isometry3::identity()),
+        });
+        self.water.invalidate_geometry();
+        SolidId(id)
+    }
+
+    /// A solid box, given in its local frame (world = local until a transform is set).
+    pub fn add_solid_box(&mut self, min: impl Into<Vec3>, max: impl Into<Vec3>) -> Result<SolidId> {
+        let (min, max) = (vec3("box min", min)?, vec3("box max", max)?);
+        check_box(min, max)?;
+        Ok(self.add_solid(Shape::Box {
+            center: (min + max) * 0.5,
+            half: (max - min) * 0.5,
+        }))
+    }
+
+    /// A solid sphere, given in its local frame.
+    pub fn add_solid_sphere(&mut self, center: impl Into<Vec3>, radius: f32) -> Result<SolidId> {
+        let center = vec3("sphere center", center)?;
+        if !(radius.is_finite() && radius > 0.0) {
+            return Err(Error::invalid(format!(
+                "sphere radius must be finite and > 0 m, got {radius}"
+            )));
+        }
+        Ok(self.add_solid(Shape::Sphere { center, radius }))
+    }
+
+    /// A closed, watertight triangle mesh (vertex positions in its local frame, 3 indices per
+    /// triangle), turned into a signed distance field.
+    pub fn add_solid_mesh(&mut self, positions: &[[f32; 3]], indices: &[u32]) -> Result<SolidId> {
+        let pts: Vec<Vec3> = positions.iter().map(|p| Vec3::from(*p)).collect();
+        let mesh = TriMesh::new(&pts, indices)?;
+        let sdf = MeshSdf::new(&self.exec, mesh, self.water.dims.dx);
+        Ok(self.add_solid(Shape::Mesh(Arc::new(sdf))))
+    }
+
+    fn solid_mut(&mut self, id: SolidId) -> Result<&mut Solid> {
+        self.water
+            .solids
+            .iter_mut()
+            .find(|s| s.id == id.0)
+            .ok_or_else(|| {
+                Error::not_found(format!("no solid with id {} in this simulation", id.0))
+            })
+    }
+
+    /// Where the solid is at the end of the next step (world from local). The solid moves there over
+    /// the step; its velocity comes from the change.
+    pub fn set_solid_transform(
+        &mut self,
+        id: SolidId,
+        world_from_local: Isometry3<f32>,
+    ) -> Result<()> {
+        check_iso(&world_from_local)?;
+        self.solid_mut(id)?.motion.target = world_from_local;
+        self.water.invalidate_geometry();
+        Ok(())
+    }
+
+    /// `set_solid_transform` from a 4x4 matrix in the given layout; rejects non-rigid matrices.
+    pub fn set_solid_transform_matrix(
+        &mut self,
+        id: SolidId,
+        m: &[f32; 16],
+        layout: MatrixLayout,
+    ) -> Result<()> {
+        let iso = rigid_from_matrix(&matrix_from_slice(m, layout))?;
+        self.solid_mut(id)?;
+        self.set_solid_transform(id, iso)
+    }
+
+    /// Current target transform of a solid.
+    pub fn solid_transform(&self, id: SolidId) -> Result<Isometry3<f32>> {
+        self.water
+            .solids
+            .iter()
+            .find(|s| s.id == id.0)
+            .map(|s| s.motion.target)
+            .ok_or_else(|| {
+                Error::not_found(format!("no solid with id {} in this simulation", id.0))
+            })
+    }
+
+    pub fn remove_solid(&mut self, id: SolidId) -> Result<()> {
+        let before = self.water.solids.len();
+        self.water.solids.retain(|s| s.id != id.0);
+        if self.water.solids.len() == before {
+            return Err(Error::not_found(format!(
+                "no solid with id {} in this simulation",
+                id.0
+            )));
+        }
+        self.water.invalidate_geometry();
+        Ok(())
+    }
+
+    /// Whether `p` is inside any solid, by exact geometry (for checks).
+    pub fn inside_solid(&self, p: impl Into<Vec3>) -> bool {
+        SolidsAt::new(&self.water.solids, 1.0, 1.0).inside_exact(&p.into())
+    }
+
+    pub fn add_emitter(&mut self, desc: EmitterDesc) -> Result<EmitterId> {
+        desc.validate()?;
+        let id = self.new_id();
+        self.water.emitters.push(Emitter {
+            id,
+            desc,
+            motion: Motion::fixed(desc.transform),
+            carry: 0.0,
+            emitted: 0,
+        });
+        Ok(EmitterId(id))
+    }
+
+    fn emitter_mut(&mut self, id: EmitterId) -> Result<&mut Emitter> {
+        self.water
+            .emitters
+            .iter_mut()
+            .find(|e| e.id == id.0)
+            .ok_or_else(|| {
+                Error::not_found(format!("no emitter with id {} in this simulation", id.0))
+            })
+    }
+
+    /// Where the emitter is at the end of the next step; it moves there over the step.
+    pub fn set_emitter_transform(
+        &mut self,
+        id: EmitterId,
+        world_from_local: Isometry3<f32>,
+    ) -> Result<()> {
+        check_iso(&world_from_local)?;
+        let e = self.emitter_mut(id)?;
+        e.motion.target = world_from_local;
+        e.desc.transform = world_from_local;
+        Ok(())
+    }
+
+    /// Turns an emitter on or off.
+    pub fn set_emitter_enabled(&mut self, id: EmitterId, enabled: bool) -> Result<()> {
+        self.emitter_mut(id)?.desc.enabled = enabled;
+        Ok(())
+    }
+
+    pub fn remove_emitter(&mut self, id: EmitterId) -> Result<()> {
+        self.emitter_mut(id)?;
+        self.water.emitters.retain(|e| e.id != id.0);
+        Ok(())
+    }
+
+    /// Water entering this world box is removed (outflow).
+    pub fn add_kill_box(
+        &mut self,
+        min: impl Into<Vec3>,
+        max: impl Into<Vec3>,
+    ) -> Result<KillRegionId> {
+        let (min, max) = (vec3("box min", min)?, vec3("box max", max)?);
+        check_box(min, max)?;
+        let id = self.new_id();
+        self.water.kills.push(KillRegion { id, min, max });
+        Ok(KillRegionId(id))
+    }
+
+    pub fn remove_kill_region(&mut self, id: KillRegionId) -> Result<()> {
+        let before = self.water.kills.len();
+        self.water.kills.retain(|k| k.id != id.0);
+        if before == self.water.kills.len() {
+            return Err(Error::not_found(format!(
+                "no kill region with id {} in this simulation",
+                id.0
+            )));
+        }
+        Ok(())
+    }
+
+    pub fn add_force_field(&mut self, field: ForceField) -> Result<ForceFieldId> {
+        field.validate()?;
+        let id = self.new_id();
+        self.water.fields.push((id, field));
+        Ok(ForceFieldId(id))
+    }
+
+    /// Replaces a force field's parameters (e.g. to animate it).
+    pub fn set_force_field(&mut self, id: ForceFieldId, field: ForceField) -> Result<()> {
+        field.validate()?;
+        let slot = self
+            .water
+            .fields
+            .iter_mut()
+            .find(|(i, _)| *i == id.0)
+            .ok_or_else(|| {
+                Error::not_found(format!(
+                    "no force field with id {} in this simulation",
+                    id.0
+                ))
+            })?;
+        slot.1 = field;
+        Ok(())
+    }
+
+    pub fn remove_force_field(&mut self, id: ForceFieldId) -> Result<()> {
+        let before = self.water.fields.len();
+        self.water.fields.retain(|(i, _)| *i != id.0);
+        if before == self.water.fields.len() {
+            return Err(Error::not_found(format!(
+                "no force field with id {} in this simulation",
+                id.0
+            )));
+        }
+        Ok(())
+    }
+
+    /// Sets gravity (m/s^2).
+    pub fn set_gravity(&mut self, g: impl Into<Vec3>) -> Result<()> {
+        self.water.gravity = vec3("gravity", g)?;
+        self.desc.gravity = self.water.gravity.into();
+        Ok(())
+    }
+
+    /// The water as the foam stages see it (valid until the next mutating call).
+    pub fn water(&self) -> WaterFrame<'_> {
+        let p = &self.water.p;
+        WaterFrame {
+            positions: &p.x,
+            velocities: &p.v,
+            prev_velocities: &p.v_prev,
+            forces: &p.force,
+            accelerations: &p.accel,
+            ids: &p.id,
+            particle_mass: self.water.particle_mass(),
+            particle_radius: self.water.particle_radius(),
+            cell_size: self.water.dims.dx,
+            dt: self.last_dt,
+            gravity: self.water.gravity,
+            velocity_field: &self.water.grid,
+        }
+    }
+
+    /// Number of water particles.
+    pub fn water_count(&self) -> usize {
+        self.water.p.len()
+    }
+}

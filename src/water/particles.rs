@@ -1,0 +1,198 @@
+//! Water particles, structure of arrays, sorted by grid cell every substep for locality.
+
+use super::grid::Dims;
+use crate::math::Vec3;
+use crate::par::{Exec, CHUNK};
+
+/// Every attribute of the water particles, one array each, all of one length.
+#[derive(Clone, Debug, Default)]
+pub struct Particles {
+    pub x: Vec<Vec3>,
+    pub v: Vec<Vec3>,
+    /// Velocity at the start of the last step.
+    pub v_prev: Vec<Vec3>,
+    /// Non-gravitational force over the last step (N).
+    pub force: Vec<Vec3>,
+    /// |v(t+dt) - v(t)| / dt over the last step.
+    pub accel: Vec<f32>,
+    pub id: Vec<u64>,
+    /// A vector carried with each particle for other stages (the angular momentum of Sec. 3.2);
+    /// the water never reads it. New particles get zero.
+    pub aux: Vec<Vec3>,
+    /// APIC affine vectors (one per velocity component); empty unless APIC is on.
+    pub affine: Vec<[Vec3; 3]>,
+}
+
+impl Particles {
+    pub fn len(&self) -> usize {
+        self.x.len()
+    }
+    pub fn is_empty(&self) -> bool {
+        self.x.is_empty()
+    }
+
+    /// Appends one particle at rest history (v_prev = v, no force).
+    pub fn push(&mut self, x: Vec3, v: Vec3, id: u64, apic: bool) {
+        self.x.push(x);
+        self.v.push(v);
+        self.v_prev.push(v);
+        self.force.push(Vec3::zeros());
+        self.accel.push(0.0);
+        self.id.push(id);
+        self.aux.push(Vec3::zeros());
+        if apic {
+            self.affine.push([Vec3::zeros(); 3]);
+        }
+    }
+
+    /// Keeps the particles whose `keep` flag is set, in order.
+    pub fn retain_mask(&mut self, keep: &[bool]) {
+        fn f<T: Copy>(v: &mut Vec<T>, keep: &[bool]) {
+            if v.is_empty() {
+                return;
+            }
+            let mut n = 0;
+            for i in 0..v.len() {
+                if keep[i] {
+                    v[n] = v[i];
+                    n += 1;
+                }
+            }
+            v.truncate(n);
+        }
+        f(&mut self.x, keep);
+        f(&mut self.v, keep);
+        f(&mut self.v_prev, keep);
+        f(&mut self.force, keep);
+        f(&mut self.accel, keep);
+        f(&mut self.id, keep);
+        f(&mut self.aux, keep);
+        f(&mut self.affine, keep);
+    }
+
+    /// Reorders every attribute: new[i] = old[perm[i]].
+    pub fn permute(&mut self, exec: &Exec, perm: &[u32]) {
+        fn g<T: Copy + Send + Sync + Default>(exec: &Exec, v: &mut Vec<T>, perm: &[u32]) {
+            if v.is_empty() {
+                return;
+            }
+            let mut out = vec![T::default(); v.len()];
+            let src = &*v;
+            exec.chunks_mut(&mut out, CHUNK, |s, c| {
+                let len = c.len();
+                for (o, p) in c.iter_mut().zip(&perm[s..s + len]) {
+                    *o = src[*p as usize];
+                }
+            });
+            *v = out;
+        }
+        g(exec, &mut self.x, perm);
+        g(exec, &mut self.v, perm);
+        g(exec, &mut self.v_prev, perm);
+        g(exec, &mut self.force, perm);
+        g(exec, &mut self.accel, perm);
+        g(exec, &mut self.id, perm);
+        g(exec, &mut self.aux, perm);
+        if !self.affine.is_empty() {
+            let mut out = vec![[Vec3::zeros(); 3]; self.affine.len()];
+            let src = &self.affine;
+            exec.chunks_mut(&mut out, CHUNK, |s, c| {
+                let len = c.len();
+                for (o, p) in c.iter_mut().zip(&perm[s..s + len]) {
+                    *o = src[*p as usize];
+                }
+            });
+            self.affine = out;
+        }
+    }
+}
+
+/// Particles of each cell: particles `start[c]..start[c + 1]` (after sorting) lie in cell `c`.
+#[derive(Clone, Debug, Default)]
+pub struct CellIndex {
+    pub start: Vec<u32>,
+}
+
+impl CellIndex {
+    #[inline]
+    pub fn count(&self, c: usize) -> u32 {
+        self.start[c + 1] - self.start[c]
+    }
+    #[inline]
+    pub fn range(&self, c: usize) -> std::ops::Range<usize> {
+        self.start[c] as usize..self.start[c + 1] as usize
+    }
+}
+
+/// Stable counting sort of the particles by cell; returns the cell index.
+pub fn sort_by_cell(exec: &Exec, dims: &Dims, p: &mut Particles) -> CellIndex {
+    let n = p.len();
+    let ncell = dims.cells();
+    let mut keys = vec![0u32; n];
+    {
+        let x = &p.x;
+        exec.chunks_mut(&mut keys, CHUNK, |s, c| {
+            let len = c.len();
+            for (k, xi) in c.iter_mut().zip(&x[s..s + len]) {
+                *k = dims.cell_index_of(xi) as u32;
+            }
+        });
+    }
+    let mut start = vec![0u32; ncell + 1];
+    for &k in &keys {
+        start[k as usize + 1] += 1;
+    }
+    for c in 0..ncell {
+        start[c + 1] += start[c];
+    }
+    let sorted = keys.windows(2).all(|w| w[0] <= w[1]);
+    if !sorted {
+        let mut next = start.clone();
+        let mut perm = vec![0u32; n];
+        for (i, &k) in keys.iter().enumerate() {
+            let slot = &mut next[k as usize];
+            perm[*slot as usize] = i as u32;
+            *slot += 1;
+        }
+        p.permute(exec, &perm);
+    }
+    CellIndex { start }
+}
+
+/// Cell index of unsorted particles (counts only; `start` not valid for ranges).
+pub fn count_per_cell(dims: &Dims, x: &[Vec3]) -> Vec<u32> {
+    let mut counts = vec![0u32; dims.cells()];
+    for xi in x {
+        counts[dims.cell_index_of(xi)] += 1;
+    }
+    counts
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sort_groups_by_cell_and_keeps_attributes_together() {
+        let dims = Dims::new([4, 4, 4], 0.25, Vec3::zeros());
+        let mut p = Particles::default();
+        for i in 0..500u64 {
+            let h = crate::math::rng::hash4(1, 2, i, 0);
+            let u = crate::math::rng::unit3(h);
+            p.push(
+                Vec3::new(u[0], u[1], u[2]),
+                Vec3::new(i as f32, 0.0, 0.0),
+                i,
+                false,
+            );
+        }
+        let idx = sort_by_cell(&Exec::new(2).unwrap(), &dims, &mut p);
+        for c in 0..dims.cells() {
+            for i in idx.range(c) {
+                assert_eq!(dims.cell_index_of(&p.x[i]), c);
+                assert_eq!(p.v[i].x as u64, p.id[i]);
+            }
+        }
+        assert_eq!(idx.start[dims.cells()] as usize, p.len());
+    }
+}

@@ -1,0 +1,420 @@
+//! Pressure projection: free surface by the ghost-fluid method (Gibou et al. 2002; Enright et al.
+//! 2003), solids by open face fractions (Batty et al. 2007), solved by PCG with a MIC(0)
+//! preconditioner (Bridson, "Fluid Simulation for Computer Graphics", ch. 5).
+
+use super::grid::{Dims, Mac};
+use crate::par::Exec;
+
+const NONE: u32 = u32::MAX;
+/// Smallest ghost-fluid interface fraction (limits the conditioning of near-surface rows).
+const THETA_MIN: f32 = 0.02;
+const MIC_TAU: f64 = 0.97;
+const MIC_SIGMA: f64 = 0.25;
+const VCHUNK: usize = 8192;
+
+/// One matrix row as built: diagonal, lower and upper neighbours, upper couplings, right-hand side.
+type Row = (f64, [u32; 3], [u32; 3], [f64; 3], f64);
+
+/// What the solve reports.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct SolveStats {
+    pub iterations: u32,
+    /// Final max-norm residual relative to the max-norm of the right-hand side.
+    pub residual: f64,
+    pub converged: bool,
+    pub unknowns: u32,
+}
+
+/// Inputs of one projection.
+pub struct Projection<'a> {
+    pub dims: &'a Dims,
+    /// Cells holding liquid.
+    pub fluid: &'a [bool],
+    /// Liquid signed distance at cell centres (negative inside), for the ghost-fluid interface.
+    pub liquid_phi: &'a [f32],
+    /// Open fraction of each face (1 = no solid, 0 = closed; domain walls 0).
+    pub open: &'a [Vec<f32>; 3],
+    /// Solid velocity on the covered part of each face.
+    pub solid_vel: &'a Mac,
+    pub dt: f32,
+    pub density: f32,
+    pub tolerance: f64,
+    pub max_iterations: u32,
+}
+
+/// Reusable buffers and the last pressure (Pa, per cell), kept for warm starts.
+#[derive(Default)]
+pub struct PressureSolver {
+    pub pressure: Vec<f32>,
+    cells: Vec<u32>,
+    diag: Vec<f64>,
+    lo: Vec<[u32; 3]>,
+    hi: Vec<[u32; 3]>,
+    alo: Vec<[f64; 3]>,
+    ahi: Vec<[f64; 3]>,
+    precon: Vec<f64>,
+}
+
+#[inline]
+fn theta(phi_in: f32, phi_out: f32) -> f32 {
+    if phi_in < 0.0 && phi_out >= 0.0 {
+        (phi_in / (phi_in - phi_out)).clamp(THETA_MIN, 1.0)
+    } else if phi_in >= 0.0 {
+        THETA_MIN
+    } else {
+        1.0
+    }
+}
+
+/// Net outflow (dx times divergence) of cell (i,j,k), counting the solid's velocity on covered parts.
+#[inline]
+pub fn outflow(
+    dims: &Dims,
+    u: &Mac,
+    open: &[Vec<f32>; 3],
+    us: &Mac,
+    i: usize,
+    j: usize,
+    k: usize,
+) -> f64 {
+    let mut d = 0.0f64;
+    for a in 0..3 {
+        let f = dims.face_n(a);
+        let mut ijk = [i, j, k];
+        let lo = ijk[0] + f[0] * (ijk[1] + f[1] * ijk[2]);
+        ijk[a] += 1;
+        let hi = ijk[0] + f[0] * (ijk[1] + f[1] * ijk[2]);
+        let fv = |fi: usize| {
+            let w = open[a][fi] as f64;
+            w * u.c[a][fi] as f64 + (1.0 - w) * us.c[a][fi] as f64
+        };
+        d += fv(hi) - fv(lo);
+    }
+    d
+}
+
+impl PressureSolver {
+    /// Projects `u` to be divergence free in the liquid; returns solve stats. `valid` gets 1 on
+    /// every face the projection set (faces touching liquid), 0 elsewhere.
+    pub fn project(
+        &mut self,
+        exec: &Exec,
+        pr: &Projection,
+        u: &mut Mac,
+        valid: &mut [Vec<u8>; 3],
+    ) -> SolveStats {
+        let dims = pr.dims;
+        let ncell = dims.cells();
+        if self.pressure.len() != ncell {
+            self.pressure = vec![0.0; ncell];
+        }
+        // Compact unknowns in lexicographic order.
+        let mut compact = vec![NONE; ncell];
+        self.cells.clear();
+        for (c, &f) in pr.fluid.iter().enumerate() {
+            if f {
+                compact[c] = self.cells.len() as u32;
+                self.cells.push(c as u32);
+            }
+        }
+        let n = self.cells.len();
+        let strides = [1usize, dims.n[0], dims.layer()];
+        // Matrix rows.
+        self.diag.resize(n, 0.0);
+        self.lo.resize(n, [NONE; 3]);
+        self.hi.resize(n, [NONE; 3]);
+        self.ahi.resize(n, [0.0; 3]);
+        self.alo.resize(n, [0.0; 3]);
+        let mut b = vec![0.0f64; n];
+        {
+            let cells = &self.cells;
+            let compact = &compact;
+            let rows: Vec<Row> = exec
+                .map_ranges(n, VCHUNK, |r| {
+                    r.map(|q| {
+                        let c = cells[q] as usize;
+                        let ijk = dims.ijk(c);
+                        let mut diag = 0.0f64;
+                        let mut lo = [NONE; 3];
+                        let mut hi = [NONE; 3];
+                        let mut ahi = [0.0f64; 3];
+                        for a in 0..3 {
+                            let f = dims.face_n(a);
+                            let fl = ijk[0] + f[0] * (ijk[1] + f[1] * ijk[2]);
+                            let fh = fl + [1, f[0], f[0] * f[1]][a];
+                            // low face
+                            let w = pr.open[a][fl];
+                            if w > 0.0 && ijk[a] > 0 {
+                                let nc = c - strides[a];
+                                if compact[nc] != NONE {
+                                    diag += w as f64;
+                                    lo[a] = compact[nc];
+                                } else {
+                                    diag += (w / theta(pr.liquid_phi[c], pr.liquid_phi[nc])) as f64;
+                                }
+                            }
+                            let w = pr.open[a][fh];
+                            if w > 0.0 && ijk[a] + 1 < dims.n[a] {
+                                let nc = c + strides[a];
+                                if compact[nc] != NONE {
+                                    diag += w as f64;
+                                    hi[a] = compact[nc];
+                                    ahi[a] = -(w as f64);
+                                } else {
+                                    diag += (w / theta(pr.liquid_phi[c], pr.liquid_phi[nc])) as f64;
+                                }
+                            }
+                        }
+                        let rhs = -outflow(dims, u, pr.open, pr.solid_vel, ijk[0], ijk[1], ijk[2]);
+                        (diag, lo, hi, ahi, rhs)
+                    })
+                    .collect::<Vec<_>>()
+                })
+                .into_iter()
+                .flatten()
+                .collect();
+            for (q, (d, l, h, a, rhs)) in rows.into_iter().enumerate() {
+                self.diag[q] = d;
+                self.lo[q] = l;
+                self.hi[q] = h;
+                self.ahi[q] = a;
+                b[q] = if d > 0.0 { rhs } else { 0.0 };
+            }
+        }
+        for q in 0..n {
+            for a in 0..3 {
+                let l = self.lo[q][a];
+                self.alo[q][a] = if l != NONE {
+                    self.ahi[l as usize][a]
+                } else {
+                    0.0
+                };
+            }
+        }
+        self.build_mic();
+
+        // Warm start from the last pressure, in solve units x = p dt / (rho dx).
+        let to_x = (pr.dt / (pr.density * dims.dx)) as f64;
+        let mut x: Vec<f64> = self
+            .cells
+            .iter()
+            .enumerate()
+            .map(|(q, &c)| {
+                if self.diag[q] > 0.0 {
+                    self.pressure[c as usize] as f64 * to_x
+                } else {
+                    0.0
+                }
+            })
+            .collect();
+        let stats = self.pcg(exec, &b, &mut x, pr.tolerance, pr.max_iterations);
+
+        // Pressure for the next warm start.
+        self.pressure.iter_mut().for_each(|p| *p = 0.0);
+        for (q, &c) in self.cells.iter().enumerate() {
+            self.pressure[c as usize] = (x[q] / to_x) as f32;
+        }
+
+        // Velocity update on faces touching liquid.
+        let xf = |c: usize| -> f64 {
+            let q = compact[c];
+            if q == NONE {
+                0.0
+            } else {
+                x[q as usize]
+            }
+        };
+        for a in 0..3 {
+            let f = dims.face_n(a);
+            let lsize = f[0] * f[1];
+            let (open, us) = (&pr.open[a], &pr.solid_vel.c[a]);
+            let compact = &compact;
+            let xf = &xf;
+            exec.chunks_mut2(&mut u.c[a], &mut valid[a], lsize, |s, uc, vc| {
+                let k = s / lsize;
+                for (o, (uf, vf)) in uc.iter_mut().zip(vc.iter_mut()).enumerate() {
+                    let mut ijk = [o % f[0], o / f[0], k];
+                    *vf = 0;
+                    if ijk[a] == 0 || ijk[a] == dims.n[a] {
+                        // Domain wall: closed, at rest.
+                        let inside = ijk[a].min(dims.n[a] - 1);
+                        ijk[a] = inside;
+                        let c = dims.cell(ijk[0], ijk[1], ijk[2]);
+                        if pr.fluid[c] {
+                            *uf = 0.0;
+                            *vf = 1;
+                        }
+                        continue;
+                    }
+                    let ch = dims.cell(ijk[0], ijk[1], ijk[2]);
+                    ijk[a] -= 1;
+                    let cl = dims.cell(ijk[0], ijk[1], ijk[2]);
+                    let (fl, fh) = (pr.fluid[cl], pr.fluid[ch]);
+                    if !fl && !fh {
+                        continue;
+                    }
+                    let fi = s + o;
+                    let w = open[fi];
+                    *vf = 1;
+                    if w <= 0.0 {
+                        *uf = us[fi];
+                        continue;
+                    }
+                    let (ql, qh) = (compact[cl], compact[ch]);
+                    let grad = if fl && fh {
+                        xf(ch) - xf(cl)
+                    } else if fl {
+                        let t = theta(pr.liquid_phi[cl], pr.liquid_phi[ch]) as f64;
+                        -xf(cl) / t
+                    } else {
+                        let t = theta(pr.liquid_phi[ch], pr.liquid_phi[cl]) as f64;
+                        xf(ch) / t
+                    };
+                    let _ = (ql, qh);
+                    *uf = (*uf as f64 - grad) as f32;
+                }
+            });
+        }
+        stats
+    }
+
+    fn build_mic(&mut self) {
+        let n = self.cells.len();
+        self.precon.resize(n, 0.0);
+        for q in 0..n {
+            let d = self.diag[q];
+            if d <= 0.0 {
+                self.precon[q] = 0.0;
+                continue;
+            }
+            let mut e = d;
+            for a in 0..3 {
+                let l = self.lo[q][a];
+                if l == NONE {
+                    continue;
+                }
+                let l = l as usize;
+                let pc = self.precon[l];
+                let al = self.alo[q][a];
+                e -= (al * pc) * (al * pc);
+                let others = self.ahi[l][(a + 1) % 3] + self.ahi[l][(a + 2) % 3];
+                e -= MIC_TAU * al * others * pc * pc;
+            }
+            if e < MIC_SIGMA * d {
+                e = d;
+            }
+            self.precon[q] = 1.0 / e.sqrt();
+        }
+    }
+
+    /// z = M^-1 r (MIC(0): forward then backward substitution, sequential).
+    fn apply_precon(&self, r: &[f64], z: &mut [f64]) {
+        let n = r.len();
+        let (lo, alo, hi, ahi, pc) = (&self.lo, &self.alo, &self.hi, &self.ahi, &self.precon);
+        for q in 0..n {
+            let mut t = r[q];
+            for a in 0..3 {
+                let l = lo[q][a];
+                if l != NONE {
+                    let l = l as usize;
+                    t -= alo[q][a] * pc[l] * z[l];
+                }
+            }
+            z[q] = t * pc[q];
+        }
+        for q in (0..n).rev() {
+            let mut t = z[q];
+            for a in 0..3 {
+                let h = hi[q][a];
+                if h != NONE {
+                    t -= ahi[q][a] * pc[q] * z[h as usize];
+                }
+            }
+            z[q] = t * pc[q];
+        }
+    }
+
+    fn matvec(&self, exec: &Exec, s: &[f64], t: &mut [f64]) {
+        let (lo, alo, hi, ahi, diag) = (&self.lo, &self.alo, &self.hi, &self.ahi, &self.diag);
+        exec.chunks_mut(t, VCHUNK, |st, tc| {
+            for (o, tv) in tc.iter_mut().enumerate() {
+                let q = st + o;
+                let mut acc = diag[q] * s[q];
+                for a in 0..3 {
+                    let l = lo[q][a];
+                    if l != NONE {
+                        acc += alo[q][a] * s[l as usize];
+                    }
+                    let h = hi[q][a];
+                    if h != NONE {
+                        acc += ahi[q][a] * s[h as usize];
+                    }
+                }
+                *tv = acc;
+            }
+        });
+    }
+
+    fn pcg(&self, exec: &Exec, b: &[f64], x: &mut [f64], tol: f64, max_iter: u32) -> SolveStats {
+        let n = b.len();
+        let dot = |a: &[f64], c: &[f64]| -> f64 {
+            exec.map_ranges(n, VCHUNK, |r| r.map(|i| a[i] * c[i]).sum::<f64>())
+                .iter()
+                .sum()
+        };
+        let maxabs = |a: &[f64]| a.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let bnorm = maxabs(b);
+        let mut stats = SolveStats {
+            unknowns: n as u32,
+            ..Default::default()
+        };
+        if n == 0 || bnorm == 0.0 {
+            x.iter_mut().for_each(|v| *v = 0.0);
+            stats.converged = true;
+            return stats;
+        }
+        let mut r = vec![0.0f64; n];
+        self.matvec(exec, x, &mut r);
+        for i in 0..n {
+            r[i] = if self.diag[i] > 0.0 { b[i] - r[i] } else { 0.0 };
+        }
+        let mut rn = maxabs(&r) / bnorm;
+        if rn <= tol {
+            stats.residual = rn;
+            stats.converged = true;
+            return stats;
+        }
+        let mut z = vec![0.0f64; n];
+        self.apply_precon(&r, &mut z);
+        let mut s = z.clone();
+        let mut sigma = dot(&z, &r);
+        let mut t = vec![0.0f64; n];
+        for it in 1..=max_iter {
+            self.matvec(exec, &s, &mut t);
+            let st = dot(&s, &t);
+            if st == 0.0 || !st.is_finite() {
+                break;
+            }
+            let alpha = sigma / st;
+            for i in 0..n {
+                x[i] += alpha * s[i];
+                r[i] -= alpha * t[i];
+            }
+            rn = maxabs(&r) / bnorm;
+            stats.iterations = it;
+            if rn <= tol {
+                stats.converged = true;
+                break;
+            }
+            self.apply_precon(&r, &mut z);
+            let sigma_new = dot(&z, &r);
+            let beta = sigma_new / sigma;
+            for i in 0..n {
+                s[i] = z[i] + beta * s[i];
+            }
+            sigma = sigma_new;
+        }
+        stats.residual = rn;
+        stats
+    }
+}

@@ -1,0 +1,107 @@
+//! Particle separation: neighbours closer than the rest spacing are pushed apart (a Jacobi pass of
+//! position-based separation), which keeps FLIP particles from clumping and spreads them into holes.
+//! Surface cells are left alone so the free surface does not inflate. Velocities are not changed.
+
+use super::grid::Dims;
+use super::particles::{CellIndex, Particles};
+use crate::math::Vec3;
+use crate::par::{Exec, CHUNK};
+
+/// One separation pass on cell-sorted particles (which then need sorting again).
+pub fn separate(
+    exec: &Exec,
+    dims: &Dims,
+    p: &mut Particles,
+    idx: &CellIndex,
+    ppc: u32,
+    relax: f32,
+) {
+    let n = dims.n;
+    let dx = dims.dx;
+    let r0 = dx / (ppc as f32).cbrt();
+    let x_old = p.x.clone();
+    let (lo, hi) = (dims.origin, dims.max_corner());
+    let wall = 1e-3 * dx;
+    let xo = &x_old;
+    let cell_of: Vec<u32> = {
+        let mut v = vec![0u32; p.len()];
+        for c in 0..dims.cells() {
+            for i in idx.range(c) {
+                v[i] = c as u32;
+            }
+        }
+        v
+    };
+    let count = |i: i64, j: i64, k: i64| -> u32 {
+        if i < 0 || j < 0 || k < 0 || i >= n[0] as i64 || j >= n[1] as i64 || k >= n[2] as i64 {
+            u32::MAX // walls count as full
+        } else {
+            idx.count(dims.cell(i as usize, j as usize, k as usize))
+        }
+    };
+    exec.chunks_mut(&mut p.x, CHUNK, |s, xc| {
+        for (o, x) in xc.iter_mut().enumerate() {
+            let i = s + o;
+            let c = cell_of[i] as usize;
+            let [ci, cj, ck] = dims.ijk(c);
+            let (a, b, e) = (ci as i64, cj as i64, ck as i64);
+            if count(a - 1, b, e) == 0
+                || count(a + 1, b, e) == 0
+                || count(a, b - 1, e) == 0
+                || count(a, b + 1, e) == 0
+                || count(a, b, e - 1) == 0
+                || count(a, b, e + 1) == 0
+            {
+                continue;
+            }
+            let xi = xo[i];
+            let g = dims.grid_coords(&xi);
+            // The 2 x 2 x 2 cells that a ball of radius r0 = dx / ppc^(1/3) <= dx / 2 can reach.
+            let side = |v: f32, ci: usize, na: usize| -> (usize, usize) {
+                if v - (ci as f32) < 0.5 {
+                    (ci.saturating_sub(1), ci)
+                } else {
+                    (ci, (ci + 1).min(na - 1))
+                }
+            };
+            let (i0, i1) = side(g.x, ci, n[0]);
+            let (j0, j1) = side(g.y, cj, n[1]);
+            let (k0, k1) = side(g.z, ck, n[2]);
+            let mut d = Vec3::zeros();
+            for kk in k0..=k1 {
+                for jj in j0..=j1 {
+                    for ii in i0..=i1 {
+                        for jdx in idx.range(dims.cell(ii, jj, kk)) {
+                            if jdx == i {
+                                continue;
+                            }
+                            let r = xi - xo[jdx];
+                            let l2 = r.norm_squared();
+                            if l2 < r0 * r0 && l2 > 1e-20 {
+                                let l = l2.sqrt();
+                                d += r * (0.5 * (r0 - l) / l);
+                            }
+                        }
+                    }
+                }
+            }
+            // Mirror images across the domain walls: particles do not pile up against a wall.
+            for ax in 0..3 {
+                let dl = xi[ax] - lo[ax];
+                if dl < 0.5 * r0 {
+                    d[ax] += 0.5 * r0 - dl;
+                }
+                let dh = hi[ax] - xi[ax];
+                if dh < 0.5 * r0 {
+                    d[ax] -= 0.5 * r0 - dh;
+                }
+            }
+            // At most a quarter cell per pass; inside the domain.
+            let mut y = xi + (d * relax).cap_magnitude(0.25 * dx);
+            for ax in 0..3 {
+                y[ax] = y[ax].clamp(lo[ax] + wall, hi[ax] - wall);
+            }
+            *x = y;
+        }
+    });
+}
