@@ -96,24 +96,27 @@ fn surge_front_matches_martin_moyce() {
     );
 }
 
-/// Volume as particles per cell times cell volume: (raw, capped). The capped form sums
-/// min(count / ppc, 1) cell volumes, so clumping (over-full cells) shows up as lost volume.
+/// Volume as particles per cell times cell volume: (raw, capped). The capped form works on blocks
+/// of 2 x 2 x 2 cells and sums min(count / (8 ppc), 1) block volumes, so compression (over-full
+/// blocks) shows up as lost volume; blocks average out the cell-to-cell scatter of counts.
 fn volume(sim: &Simulation) -> (f64, f64) {
     let dx = sim.desc().cell_size as f64;
     let n = sim.resolution();
+    let nb = [n[0].div_ceil(2), n[1].div_ceil(2), n[2].div_ceil(2)];
     let ppc = sim.desc().particles_per_cell as f64;
-    let mut counts = vec![0u32; n[0] * n[1] * n[2]];
+    let mut counts = vec![0u32; nb[0] * nb[1] * nb[2]];
     for p in sim.water().positions {
-        let c = |v: f32, a: usize| ((v as f64 / dx) as usize).min(n[a] - 1);
-        counts[c(p.x, 0) + n[0] * (c(p.y, 1) + n[1] * c(p.z, 2))] += 1;
+        let c = |v: f32, a: usize| ((v as f64 / dx) as usize).min(n[a] - 1) / 2;
+        counts[c(p.x, 0) + nb[0] * (c(p.y, 1) + nb[1] * c(p.z, 2))] += 1;
     }
     let cv = dx * dx * dx;
     (
         counts.iter().map(|&c| c as f64 / ppc).sum::<f64>() * cv,
         counts
             .iter()
-            .map(|&c| (c as f64 / ppc).min(1.0))
+            .map(|&c| (c as f64 / (8.0 * ppc)).min(1.0))
             .sum::<f64>()
+            * 8.0
             * cv,
     )
 }

@@ -314,6 +314,7 @@ impl Flip {
             tm.sort_ms += ms(t0);
             if sub == 0 && self.separation > 0.0 {
                 let t0 = Instant::now();
+                // Moves particles at most a quarter cell: `idx` stays usable for this substep.
                 separate::separate(
                     exec,
                     &self.dims,
@@ -322,7 +323,6 @@ impl Flip {
                     self.ppc,
                     self.separation,
                 );
-                idx = sort_by_cell(exec, &self.dims, &mut self.p);
                 tm.sources_ms += ms(t0);
             }
             if sub == 0 && self.reseed && self.grid_valid {
@@ -662,10 +662,8 @@ fn liquid_phi(
                     for ii in i.saturating_sub(1)..(i + 2).min(n[0]) {
                         for p in idx.range(dims.cell(ii, jj, kk)) {
                             // Mirror images across adjacent domain walls keep the mean unbiased there.
-                            for m in 0..8usize {
-                                if m & !walls != 0 {
-                                    continue;
-                                }
+                            let mut m = walls;
+                            loop {
                                 let mut xp = x[p];
                                 for a in 0..3 {
                                     if m & (1 << a) != 0 {
@@ -678,6 +676,11 @@ fn liquid_phi(
                                     wsum += w;
                                     xsum += xp * w;
                                 }
+                                // next submask of `walls` (ends after the empty mask)
+                                if m == 0 {
+                                    break;
+                                }
+                                m = (m - 1) & walls;
                             }
                         }
                     }

@@ -70,7 +70,8 @@ impl Particles {
         f(&mut self.affine, keep);
     }
 
-    /// Reorders every attribute: new[i] = old[perm[i]].
+    /// Reorders the attributes: new[i] = old[perm[i]]. `force` and `accel` are outputs of the step,
+    /// recomputed for every particle at its end, so they are not carried (only resized).
     pub fn permute(&mut self, exec: &Exec, perm: &[u32]) {
         fn g<T: Copy + Send + Sync + Default>(exec: &Exec, v: &mut Vec<T>, perm: &[u32]) {
             if v.is_empty() {
@@ -89,8 +90,6 @@ impl Particles {
         g(exec, &mut self.x, perm);
         g(exec, &mut self.v, perm);
         g(exec, &mut self.v_prev, perm);
-        g(exec, &mut self.force, perm);
-        g(exec, &mut self.accel, perm);
         g(exec, &mut self.id, perm);
         g(exec, &mut self.aux, perm);
         if !self.affine.is_empty() {

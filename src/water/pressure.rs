@@ -53,6 +53,10 @@ pub struct PressureSolver {
     alo: Vec<[f64; 3]>,
     ahi: Vec<[f64; 3]>,
     precon: Vec<f64>,
+    /// alo * precon(lower neighbour), for the forward sweep.
+    lcoef: Vec<[f64; 3]>,
+    /// ahi * precon(row), for the backward sweep.
+    ucoef: Vec<[f64; 3]>,
 }
 
 #[inline]
@@ -305,30 +309,41 @@ impl PressureSolver {
             }
             self.precon[q] = 1.0 / e.sqrt();
         }
+        self.lcoef.resize(n, [0.0; 3]);
+        self.ucoef.resize(n, [0.0; 3]);
+        for q in 0..n {
+            for a in 0..3 {
+                let l = self.lo[q][a];
+                self.lcoef[q][a] = if l != NONE {
+                    self.alo[q][a] * self.precon[l as usize]
+                } else {
+                    0.0
+                };
+                self.ucoef[q][a] = self.ahi[q][a] * self.precon[q];
+            }
+        }
     }
 
     /// z = M^-1 r (MIC(0): forward then backward substitution, sequential).
     fn apply_precon(&self, r: &[f64], z: &mut [f64]) {
         let n = r.len();
-        let (lo, alo, hi, ahi, pc) = (&self.lo, &self.alo, &self.hi, &self.ahi, &self.precon);
+        let (lo, lc, hi, uc, pc) = (&self.lo, &self.lcoef, &self.hi, &self.ucoef, &self.precon);
         for q in 0..n {
             let mut t = r[q];
+            let (l, c) = (&lo[q], &lc[q]);
+            // Missing neighbours have a zero coefficient: index the row itself instead of branching.
             for a in 0..3 {
-                let l = lo[q][a];
-                if l != NONE {
-                    let l = l as usize;
-                    t -= alo[q][a] * pc[l] * z[l];
-                }
+                let li = if l[a] != NONE { l[a] as usize } else { q };
+                t -= c[a] * z[li];
             }
             z[q] = t * pc[q];
         }
         for q in (0..n).rev() {
             let mut t = z[q];
+            let (h, c) = (&hi[q], &uc[q]);
             for a in 0..3 {
-                let h = hi[q][a];
-                if h != NONE {
-                    t -= ahi[q][a] * pc[q] * z[h as usize];
-                }
+                let hi_q = if h[a] != NONE { h[a] as usize } else { q };
+                t -= c[a] * z[hi_q];
             }
             z[q] = t * pc[q];
         }
@@ -362,7 +377,13 @@ impl PressureSolver {
                 .iter()
                 .sum()
         };
-        let maxabs = |a: &[f64]| a.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let maxabs = |a: &[f64]| {
+            exec.map_ranges(n, VCHUNK, |r| {
+                a[r].iter().fold(0.0f64, |m, v| m.max(v.abs()))
+            })
+            .into_iter()
+            .fold(0.0f64, f64::max)
+        };
         let bnorm = maxabs(b);
         let mut stats = SolveStats {
             unknowns: n as u32,
@@ -396,10 +417,13 @@ impl PressureSolver {
                 break;
             }
             let alpha = sigma / st;
-            for i in 0..n {
-                x[i] += alpha * s[i];
-                r[i] -= alpha * t[i];
-            }
+            let (sr, tr) = (&s, &t);
+            exec.chunks_mut2(x, &mut r, VCHUNK, |o, xc, rc| {
+                for i in 0..xc.len() {
+                    xc[i] += alpha * sr[o + i];
+                    rc[i] -= alpha * tr[o + i];
+                }
+            });
             rn = maxabs(&r) / bnorm;
             stats.iterations = it;
             if rn <= tol {
@@ -409,9 +433,12 @@ impl PressureSolver {
             self.apply_precon(&r, &mut z);
             let sigma_new = dot(&z, &r);
             let beta = sigma_new / sigma;
-            for i in 0..n {
-                s[i] = z[i] + beta * s[i];
-            }
+            let zr = &z;
+            exec.chunks_mut(&mut s, VCHUNK, |o, sc| {
+                for i in 0..sc.len() {
+                    sc[i] = zr[o + i] + beta * sc[i];
+                }
+            });
             sigma = sigma_new;
         }
         stats.residual = rn;

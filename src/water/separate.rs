@@ -1,6 +1,7 @@
-//! Particle separation: neighbours closer than the rest spacing are pushed apart (a Jacobi pass of
-//! position-based separation), which keeps FLIP particles from clumping and spreads them into holes.
-//! Surface cells are left alone so the free surface does not inflate. Velocities are not changed.
+//! Particle separation: in over-full cells, neighbours closer than the rest spacing are pushed apart
+//! (a Jacobi pass of position-based separation, mirrored at the domain walls), which keeps FLIP
+//! particles from clumping. Surface cells are left alone so the free surface does not inflate.
+//! Velocities are not changed.
 
 use super::grid::Dims;
 use super::particles::{CellIndex, Particles};
@@ -45,7 +46,9 @@ pub fn separate(
             let c = cell_of[i] as usize;
             let [ci, cj, ck] = dims.ijk(c);
             let (a, b, e) = (ci as i64, cj as i64, ck as i64);
-            if count(a - 1, b, e) == 0
+            // Only over-full cells are spread (elsewhere the reseeding keeps the density).
+            if idx.count(c) <= ppc
+                || count(a - 1, b, e) == 0
                 || count(a + 1, b, e) == 0
                 || count(a, b - 1, e) == 0
                 || count(a, b + 1, e) == 0

@@ -8,6 +8,8 @@ use crate::par::{Exec, CHUNK};
 
 /// Cells (z layers) per P2G slab. Fixed, so the summation order never depends on the worker count.
 const SLAB: usize = 4;
+/// Face layers each slab holds beyond its cells, on each side.
+const HALO: usize = 2;
 
 struct SlabAcc {
     /// First face layer held, per component.
@@ -36,10 +38,12 @@ pub fn p2g(
         let k1 = (k0 + SLAB).min(nz);
         let mut lo = [0usize; 3];
         let mut layers = [0usize; 3];
+        // Two layers of halo: a trilinear stencil reaches one layer out, and particles may sit up
+        // to a quarter cell outside the cell they are sorted under (see `separate`).
         for a in 0..3 {
             let nzf = dims.face_n(a)[2];
-            lo[a] = if a == 2 { k0 } else { k0.saturating_sub(1) };
-            let hi = (k1 + 1).min(nzf);
+            lo[a] = k0.saturating_sub(HALO);
+            let hi = (k1 + HALO).min(nzf);
             layers[a] = hi - lo[a];
         }
         let mut sum: [Vec<f32>; 3] = [0, 1, 2].map(|a| {
