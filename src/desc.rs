@@ -51,6 +51,75 @@ pub struct SimDesc {
     /// Strength in [0, 1] of the pass that pushes apart particles closer than their rest spacing
     /// (against FLIP clumping); 0 turns it off. Default 0.5.
     pub particle_separation: f32,
+    /// Foam settings (the paper's Table 1). Read by the foam stages.
+    pub foam: FoamParams,
+}
+
+/// Foam settings with the paper's Table 1 defaults.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FoamParams {
+    /// Budget of foam particles; spawning stops at it. Default 4 M.
+    pub max_foam_particles: u32,
+    /// Advect foam with the water's angular momentum (Sec. 3.2); off is the paper's baseline
+    /// (Kim and Lee). Default true.
+    pub angular_momentum: bool,
+    /// Angular momentum transfer alpha (Eq. 15). Default 10.
+    pub alpha: f32,
+    /// Curvature threshold beta (Eq. 10). Default 0.1.
+    pub beta: f32,
+    /// Acceleration threshold gamma (Eq. 6). Default 0.0001.
+    pub gamma: f32,
+    /// Inertia weight k, I_p = k m_p (Eq. 13). Default 1/30.
+    pub inertia_k: f32,
+    /// Projective spacing h: screen pixels per map cell. Default 2.
+    pub projective_spacing: f32,
+}
+
+impl Default for FoamParams {
+    fn default() -> Self {
+        FoamParams {
+            max_foam_particles: 4 << 20,
+            angular_momentum: true,
+            alpha: 10.0,
+            beta: 0.1,
+            gamma: 1e-4,
+            inertia_k: 1.0 / 30.0,
+            projective_spacing: 2.0,
+        }
+    }
+}
+
+impl FoamParams {
+    pub fn validate(&self) -> Result<()> {
+        let nonneg = |name: &str, v: f32| {
+            if v.is_finite() && v >= 0.0 {
+                Ok(())
+            } else {
+                Err(Error::invalid(format!(
+                    "{name} must be finite and >= 0, got {v}"
+                )))
+            }
+        };
+        nonneg("alpha (Eq. 15)", self.alpha)?;
+        nonneg("beta (Eq. 10)", self.beta)?;
+        nonneg("gamma (Eq. 6)", self.gamma)?;
+        if !(self.inertia_k.is_finite() && self.inertia_k > 0.0) {
+            return Err(Error::invalid(format!(
+                "inertia_k (Eq. 13) must be finite and > 0, got {}",
+                self.inertia_k
+            )));
+        }
+        if !(self.projective_spacing.is_finite()
+            && self.projective_spacing >= 0.5
+            && self.projective_spacing <= 64.0)
+        {
+            return Err(Error::invalid(format!(
+                "projective_spacing must be in [0.5, 64] pixels, got {}",
+                self.projective_spacing
+            )));
+        }
+        Ok(())
+    }
 }
 
 impl Default for SimDesc {
@@ -74,6 +143,7 @@ impl Default for SimDesc {
             max_pressure_iterations: 1000,
             reseed: true,
             particle_separation: 0.5,
+            foam: FoamParams::default(),
         }
     }
 }
@@ -149,6 +219,7 @@ impl SimDesc {
                 self.particle_separation
             )));
         }
+        self.foam.validate()?;
         if self.max_substeps == 0 || self.max_substeps > 1000 {
             return Err(Error::invalid(format!(
                 "max_substeps must be in 1..=1000, got {}",

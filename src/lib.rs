@@ -23,13 +23,14 @@
 
 pub mod desc;
 pub mod error;
+pub mod ffi;
 pub mod frame;
 pub mod math;
 pub mod par;
 pub mod sim;
 pub mod water;
 
-pub use desc::{SimDesc, Transfer};
+pub use desc::{FoamParams, SimDesc, Transfer};
 pub use error::{Error, ErrorKind, Result};
 pub use frame::{VelocityField, WaterFrame};
 pub use math::motion::MatrixLayout;

@@ -3,6 +3,7 @@
 use crate::desc::SimDesc;
 use crate::error::{check_finite, Error, Result};
 use crate::frame::WaterFrame;
+use crate::math::camera::Camera;
 use crate::math::motion::{matrix_from_slice, rigid_from_matrix, MatrixLayout, Motion};
 use crate::math::{Isometry3, Vec3};
 use crate::par::Exec;
@@ -44,6 +45,7 @@ pub struct Simulation {
     stats: StepStats,
     last_dt: f32,
     next_object: u32,
+    camera: Option<Camera>,
 }
 
 fn vec3(what: &str, v: impl Into<Vec3>) -> Result<Vec3> {
@@ -82,6 +84,7 @@ impl Simulation {
             stats: StepStats::default(),
             last_dt: 0.0,
             next_object: 1,
+            camera: None,
         })
     }
 
@@ -400,6 +403,15 @@ impl Simulation {
             gravity: self.water.gravity,
             velocity_field: &self.water.grid,
         }
+    }
+
+    /// The camera the foam is found from (the host's, set every frame it moves).
+    pub fn set_camera(&mut self, camera: Camera) {
+        self.camera = Some(camera);
+    }
+
+    pub fn camera(&self) -> Option<&Camera> {
+        self.camera.as_ref()
     }
 
     /// Number of water particles.

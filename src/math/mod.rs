@@ -1,5 +1,6 @@
 //! Small math shared by the stages: deterministic random numbers, rigid motions.
 
+pub mod camera;
 pub mod motion;
 pub mod rng;
 

@@ -36,7 +36,7 @@ pub fn unit3(h: u64) -> [f32; 3] {
 }
 
 /// Stream tags, so different uses of the same counters draw different numbers.
-pub mod stream {
+pub(crate) mod stream {
     pub const FLUID_BOX: u64 = 1;
     pub const RESEED: u64 = 2;
     pub const EMIT: u64 = 3;
