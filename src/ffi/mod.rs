@@ -1498,3 +1498,102 @@ pub unsafe extern "C" fn spume_sim_get_stats(
     });
     finish(sim, r)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::ffi::CStr;
+
+    fn new_sim() -> *mut SpumeSim {
+        let mut d = default_sim_desc();
+        d.domain_max = [0.5, 0.5, 0.5];
+        d.worker_count = 1;
+        let mut out = std::ptr::null_mut();
+        assert_eq!(unsafe { spume_sim_create(&d, &mut out) }, SPUME_OK);
+        assert!(!out.is_null());
+        out
+    }
+
+    fn last_error(sim: *const SpumeSim) -> String {
+        let mut buf = [0 as c_char; 512];
+        unsafe { spume_last_error(sim, buf.as_mut_ptr(), buf.len()) };
+        unsafe { CStr::from_ptr(buf.as_ptr()) }
+            .to_string_lossy()
+            .into_owned()
+    }
+
+    #[test]
+    fn a_panic_poisons_the_handle_and_destroy_still_works() {
+        let sim = new_sim();
+        let r = with_sim_mut(sim, |_| -> Call<()> { panic!("boom") });
+        assert_eq!(finish(sim, r), SPUME_ERR_PANICKED);
+        assert!(last_error(sim).contains("boom"), "{}", last_error(sim));
+        assert_eq!(unsafe { spume_sim_step(sim, 0.01) }, SPUME_ERR_POISONED);
+        let mut b = std::mem::MaybeUninit::<SpumeWaterBuffer>::uninit();
+        assert_eq!(
+            unsafe { spume_sim_get_water_buffer(sim, b.as_mut_ptr()) },
+            SPUME_ERR_POISONED
+        );
+        unsafe { spume_sim_destroy(sim) };
+    }
+
+    #[test]
+    fn versioned_structs_are_checked() {
+        let mut d = std::mem::MaybeUninit::<SpumeSimDesc>::zeroed();
+        let size = std::mem::size_of::<SpumeSimDesc>();
+        assert_eq!(
+            unsafe { spume_sim_desc_init(d.as_mut_ptr(), 2, size) },
+            SPUME_ERR_ABI_MISMATCH
+        );
+        assert_eq!(
+            unsafe { spume_sim_desc_init(d.as_mut_ptr(), 1, size - 8) },
+            SPUME_ERR_ABI_MISMATCH
+        );
+        assert_eq!(
+            unsafe { spume_sim_desc_init(d.as_mut_ptr(), 1, size) },
+            SPUME_OK
+        );
+        let mut desc = unsafe { d.assume_init() };
+        assert_eq!(desc.max_substeps, 8);
+        // A larger struct from a newer header is read up to our size.
+        desc.struct_size = size + 64;
+        let mut out = std::ptr::null_mut();
+        desc.worker_count = 1;
+        desc.domain_max = [0.25; 3];
+        assert_eq!(unsafe { spume_sim_create(&desc, &mut out) }, SPUME_OK);
+        unsafe { spume_sim_destroy(out) };
+        desc.struct_size = 16;
+        assert_eq!(
+            unsafe { spume_sim_create(&desc, &mut out) },
+            SPUME_ERR_ABI_MISMATCH
+        );
+        assert!(out.is_null());
+        assert!(last_error(std::ptr::null()).contains("struct_size"));
+    }
+
+    #[test]
+    fn create_errors_reach_the_thread_and_truncate_cleanly() {
+        let mut d = default_sim_desc();
+        d.cell_size = -1.0;
+        let mut out = 1 as *mut SpumeSim;
+        assert_eq!(
+            unsafe { spume_sim_create(&d, &mut out) },
+            SPUME_ERR_INVALID_ARGUMENT
+        );
+        assert!(out.is_null(), "out_sim must be NULL on failure");
+        let full = last_error(std::ptr::null());
+        assert!(full.contains("cell_size"), "{full}");
+        let mut small = [1 as c_char; 8];
+        let need = unsafe { spume_last_error(std::ptr::null(), small.as_mut_ptr(), small.len()) };
+        assert_eq!(need, full.len() + 1);
+        assert_eq!(small[7], 0);
+        let got = unsafe { CStr::from_ptr(small.as_ptr()) }
+            .to_string_lossy()
+            .into_owned();
+        assert_eq!(got, full[..7]);
+        assert_eq!(
+            unsafe { spume_sim_create(&d, std::ptr::null_mut()) },
+            SPUME_ERR_NULL_ARGUMENT
+        );
+    }
+}
