@@ -120,6 +120,50 @@
 #define SPUME_LOG_WARNING 2
 
 /**
+ * Screen map kinds for spume_sim_get_screen_map.
+ */
+#define SPUME_SCREEN_MAP_DEPTH 0
+
+/**
+ * Acceleration map D (m/s^2).
+ */
+#define SPUME_SCREEN_MAP_ACCELERATION 1
+
+/**
+ * Curvature map F (1/m, positive at crests).
+ */
+#define SPUME_SCREEN_MAP_CURVATURE 2
+
+/**
+ * Candidates: 0 none, 1 in C, 2 in C*.
+ */
+#define SPUME_SCREEN_MAP_CANDIDATES 3
+
+/**
+ * Foam kinds as the C ABI numbers them.
+ */
+#define SPRAY 0
+
+#define WAVE 1
+
+#define SURFACE 2
+
+#define BUBBLE 3
+
+/**
+ * Water density (kg/m^3) and surface tension of water against air (N/m) for the Weber number.
+ */
+#define RHO 1000.0
+
+#define SIGMA 0.0728
+
+/**
+ * gamma is compared with D / ACCEL_UNIT: the paper's gamma = 1e-4 then means 0.5 g (4.9 m/s^2),
+ * which still water never reaches and falling, impacting or breaking water always does.
+ */
+#define ACCEL_UNIT (5000.0 * 9.81)
+
+/**
  * A simulation handle (opaque). One thread at a time; separate handles are independent.
  */
 typedef struct SpumeSim SpumeSim;
@@ -256,6 +300,47 @@ typedef struct SpumeSimDesc {
    * Passed to log_callback.
    */
   void *log_user_data;
+  /**
+   * Curvature flow iterations on the depth map (Eq. 9). Default 16.
+   */
+  uint32_t curvature_iterations;
+  /**
+   * Foam born per m^2 of candidate surface per second at full Weber potential. Default 20000.
+   */
+  float spawn_rate;
+  /**
+   * Weber numbers over which the spawn potential rises from 0 to 1. Defaults 20, 2000.
+   */
+  float weber_min;
+  float weber_max;
+  /**
+   * Lifespan of new foam (s). Default 3.
+   */
+  float foam_lifetime;
+  /**
+   * Lifespan regained per second per m/s of speed (s/m). Default 0.5.
+   */
+  float momentum_gain;
+  /**
+   * Most foam particles per screen map node (0 = no limit). Default 16.
+   */
+  uint32_t max_screen_density;
+  /**
+   * Air drag on spray (1/s). Default 0.5.
+   */
+  float spray_drag;
+  /**
+   * Bubble buoyancy k_b. Default 2.
+   */
+  float bubble_buoyancy;
+  /**
+   * Bubble drag k_d toward the water velocity, in [0, 1]. Default 0.8.
+   */
+  float bubble_drag;
+  /**
+   * Surface foam cohesion strength in [0, 1]. Default 0.25.
+   */
+  float cohesion;
 } SpumeSimDesc;
 
 /**
@@ -455,6 +540,19 @@ typedef struct SpumeFoamParticle {
 } SpumeFoamParticle;
 
 /**
+ * A screen map of the last step, copied into the caller's buffer of width * height floats (row 0 at
+ * the top). Depth is +infinity where no water is seen.
+ */
+typedef struct SpumeScreenMap {
+  uint32_t width;
+  uint32_t height;
+  /**
+   * Pixels per map node (the projective spacing h).
+   */
+  float spacing;
+} SpumeScreenMap;
+
+/**
  * Borrowed view of the water particles, with the same rules as SpumeFoamBuffer.
  */
 typedef struct SpumeWaterBuffer {
@@ -540,6 +638,24 @@ typedef struct SpumeStats {
   float ms_advect;
   float ms_solids;
   float ms_sources;
+  /**
+   * Foam stages: screen maps (Eq. 1-5), curvature flow (Eq. 9), candidates and marching squares
+   * (Eq. 6, 10), spawning (Eq. 7-8), advection, dissolution.
+   */
+  float ms_maps;
+  float ms_curvature;
+  float ms_candidates;
+  float ms_spawn;
+  float ms_foam_advect;
+  float ms_dissolve;
+  /**
+   * Foam spawns refused because max_foam_particles was reached.
+   */
+  uint32_t foam_refused;
+  /**
+   * Foam particles of each SPUME_FOAM_KIND_* after the step.
+   */
+  uint32_t foam_by_kind[4];
 } SpumeStats;
 
 /**
@@ -815,8 +931,8 @@ SpumeStatus spume_camera_unproject(const struct SpumeCameraDesc *camera,
 SpumeStatus spume_sim_step(struct SpumeSim *sim, float dt);
 
 /**
- * Borrowed view of the foam particles (see SpumeFoamBuffer for its lifetime). Empty (count 0)
- * until the foam stages land.
+ * Borrowed view of the foam particles (see SpumeFoamBuffer for its lifetime). Foam is found from
+ * the camera set with spume_sim_set_projection_matrix: without a camera there is none.
  */
 SpumeStatus spume_sim_get_foam_buffer(const struct SpumeSim *sim, struct SpumeFoamBuffer *out);
 
@@ -829,6 +945,17 @@ SpumeStatus spume_sim_copy_foam(const struct SpumeSim *sim,
                                 struct SpumeFoamParticle *dst,
                                 size_t capacity,
                                 size_t *out_count);
+
+/**
+ * Copies a screen map of the last step (SPUME_SCREEN_MAP_*) into data (capacity floats) and its
+ * size into out. SPUME_ERR_NOT_FOUND before a step with a camera; SPUME_ERR_BUFFER_TOO_SMALL (with
+ * out filled, data untouched) if capacity < width * height.
+ */
+SpumeStatus spume_sim_get_screen_map(const struct SpumeSim *sim,
+                                     uint32_t kind,
+                                     float *data,
+                                     size_t capacity,
+                                     struct SpumeScreenMap *out);
 
 /**
  * Borrowed view of the water particles (same lifetime rules as the foam buffer).

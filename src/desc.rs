@@ -73,6 +73,29 @@ pub struct FoamParams {
     pub inertia_k: f32,
     /// Projective spacing h: screen pixels per map cell. Default 2.
     pub projective_spacing: f32,
+    /// Curvature flow iterations on the depth map (Eq. 9). Default 16.
+    pub curvature_iterations: u32,
+    /// Foam particles born per m^2 of candidate surface per second at full Weber potential.
+    /// Default 20000.
+    pub spawn_rate: f32,
+    /// Weber numbers between which the spawn potential rises from 0 to 1 (Ihmsen's clamp).
+    /// Defaults 20 and 2000.
+    pub weber_min: f32,
+    pub weber_max: f32,
+    /// Lifespan of a new foam particle (s). Default 3.
+    pub lifetime: f32,
+    /// Lifespan regained per second per m/s of the particle's speed (s/m). Default 0.5.
+    pub momentum_gain: f32,
+    /// Most foam particles per screen map node; the excess is removed. 0 = no limit. Default 16.
+    pub max_screen_density: u32,
+    /// Air drag on spray (1/s). Default 0.5.
+    pub spray_drag: f32,
+    /// Bubble buoyancy k_b (Ihmsen). Default 2.
+    pub bubble_buoyancy: f32,
+    /// Bubble drag k_d toward the water velocity (Ihmsen). Default 0.8.
+    pub bubble_drag: f32,
+    /// Strength in [0, 1] of the surface-foam spring. Default 0.25.
+    pub cohesion: f32,
 }
 
 impl Default for FoamParams {
@@ -85,6 +108,17 @@ impl Default for FoamParams {
             gamma: 1e-4,
             inertia_k: 1.0 / 30.0,
             projective_spacing: 2.0,
+            curvature_iterations: 16,
+            spawn_rate: 20000.0,
+            weber_min: 20.0,
+            weber_max: 2000.0,
+            lifetime: 3.0,
+            momentum_gain: 0.5,
+            max_screen_density: 16,
+            spray_drag: 0.5,
+            bubble_buoyancy: 2.0,
+            bubble_drag: 0.8,
+            cohesion: 0.25,
         }
     }
 }
@@ -103,6 +137,44 @@ impl FoamParams {
         nonneg("alpha (Eq. 15)", self.alpha)?;
         nonneg("beta (Eq. 10)", self.beta)?;
         nonneg("gamma (Eq. 6)", self.gamma)?;
+        nonneg("spawn_rate", self.spawn_rate)?;
+        nonneg("momentum_gain", self.momentum_gain)?;
+        nonneg("spray_drag", self.spray_drag)?;
+        nonneg("bubble_buoyancy", self.bubble_buoyancy)?;
+        if !(self.weber_min.is_finite()
+            && self.weber_min >= 0.0
+            && self.weber_max.is_finite()
+            && self.weber_max > self.weber_min)
+        {
+            return Err(Error::invalid(format!(
+                "need 0 <= weber_min < weber_max, got {} and {}",
+                self.weber_min, self.weber_max
+            )));
+        }
+        if !(self.lifetime.is_finite() && self.lifetime > 0.0) {
+            return Err(Error::invalid(format!(
+                "lifetime must be finite and > 0 s, got {}",
+                self.lifetime
+            )));
+        }
+        if !(0.0..=1.0).contains(&self.bubble_drag) {
+            return Err(Error::invalid(format!(
+                "bubble_drag must be in [0, 1], got {}",
+                self.bubble_drag
+            )));
+        }
+        if !(0.0..=1.0).contains(&self.cohesion) {
+            return Err(Error::invalid(format!(
+                "cohesion must be in [0, 1], got {}",
+                self.cohesion
+            )));
+        }
+        if self.curvature_iterations > 1000 {
+            return Err(Error::invalid(format!(
+                "curvature_iterations must be at most 1000, got {}",
+                self.curvature_iterations
+            )));
+        }
         if !(self.inertia_k.is_finite() && self.inertia_k > 0.0) {
             return Err(Error::invalid(format!(
                 "inertia_k (Eq. 13) must be finite and > 0, got {}",

@@ -8,6 +8,12 @@ pub trait VelocityField: Sync {
     fn sample(&self, p: &Vec3) -> Vec3;
 }
 
+/// Solids and domain walls, for keeping secondary particles out of them.
+pub trait Boundary: Sync {
+    /// Moves points out of solids and inside the domain; velocity into a surface is removed.
+    fn keep_inside(&self, x: &mut [Vec3], v: &mut [Vec3]);
+}
+
 /// The water at the end of a step.
 #[derive(Clone, Copy)]
 pub struct WaterFrame<'a> {
@@ -31,6 +37,10 @@ pub struct WaterFrame<'a> {
     pub dt: f32,
     pub gravity: Vec3,
     pub velocity_field: &'a dyn VelocityField,
+    pub boundary: &'a dyn Boundary,
+    /// The simulated box (m).
+    pub domain_min: Vec3,
+    pub domain_max: Vec3,
 }
 
 impl WaterFrame<'_> {

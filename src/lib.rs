@@ -24,9 +24,13 @@
 pub mod desc;
 pub mod error;
 pub mod ffi;
+pub mod foam;
 pub mod frame;
 pub mod math;
+pub mod neighbors;
 pub mod par;
+pub mod render;
+pub mod screen;
 pub mod sim;
 pub mod water;
 

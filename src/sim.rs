@@ -2,11 +2,13 @@
 
 use crate::desc::SimDesc;
 use crate::error::{check_finite, Error, Result};
+use crate::foam::{FoamSet, FoamStage, FoamStats};
 use crate::frame::WaterFrame;
 use crate::math::camera::Camera;
 use crate::math::motion::{matrix_from_slice, rigid_from_matrix, MatrixLayout, Motion};
 use crate::math::{Isometry3, Vec3};
 use crate::par::Exec;
+use crate::screen::ScreenMaps;
 use crate::water::emitters::{Emitter, EmitterDesc, KillRegion};
 use crate::water::forces::ForceField;
 use crate::water::mesh::TriMesh;
@@ -35,6 +37,7 @@ pub struct StepStats {
     /// Simulated time after the step (s).
     pub time: f64,
     pub water: WaterStats,
+    pub foam: FoamStats,
 }
 
 /// One simulation: the water, its scene, and (later stages) its foam.
@@ -46,6 +49,7 @@ pub struct Simulation {
     last_dt: f32,
     next_object: u32,
     camera: Option<Camera>,
+    foam: FoamStage,
 }
 
 fn vec3(what: &str, v: impl Into<Vec3>) -> Result<Vec3> {
@@ -85,6 +89,7 @@ impl Simulation {
             last_dt: 0.0,
             next_object: 1,
             camera: None,
+            foam: FoamStage::default(),
         })
     }
 
@@ -141,10 +146,19 @@ impl Simulation {
         let water = &mut self.water;
         let ws = exec.install(|| water.step(exec, dt));
         self.last_dt = dt;
+        let frame = frame_of(&self.water, dt);
+        let (foam, cam, fp, seed) = (
+            &mut self.foam,
+            self.camera.as_ref(),
+            &self.desc.foam,
+            self.desc.seed,
+        );
+        exec.install(|| foam.step(exec, &frame, cam, fp, seed, dt));
         self.stats = StepStats {
             step: self.water.steps,
             time: self.water.time,
             water: ws,
+            foam: self.foam.stats,
         };
         Ok(&self.stats)
     }
@@ -388,21 +402,17 @@ impl Simulation {
 
     /// The water as the foam stages see it (valid until the next mutating call).
     pub fn water(&self) -> WaterFrame<'_> {
-        let p = &self.water.p;
-        WaterFrame {
-            positions: &p.x,
-            velocities: &p.v,
-            prev_velocities: &p.v_prev,
-            forces: &p.force,
-            accelerations: &p.accel,
-            ids: &p.id,
-            particle_mass: self.water.particle_mass(),
-            particle_radius: self.water.particle_radius(),
-            cell_size: self.water.dims.dx,
-            dt: self.last_dt,
-            gravity: self.water.gravity,
-            velocity_field: &self.water.grid,
-        }
+        frame_of(&self.water, self.last_dt)
+    }
+
+    /// The foam particles after the last step.
+    pub fn foam(&self) -> &FoamSet {
+        &self.foam.set
+    }
+
+    /// The screen maps of the last step (None before a camera is set).
+    pub fn screen_maps(&self) -> Option<&ScreenMaps> {
+        self.foam.maps.as_ref()
     }
 
     /// The camera the foam is found from (the host's, set every frame it moves).
@@ -417,5 +427,26 @@ impl Simulation {
     /// Number of water particles.
     pub fn water_count(&self) -> usize {
         self.water.p.len()
+    }
+}
+
+fn frame_of(w: &Flip, dt: f32) -> WaterFrame<'_> {
+    let p = &w.p;
+    WaterFrame {
+        positions: &p.x,
+        velocities: &p.v,
+        prev_velocities: &p.v_prev,
+        forces: &p.force,
+        accelerations: &p.accel,
+        ids: &p.id,
+        particle_mass: w.particle_mass(),
+        particle_radius: w.particle_radius(),
+        cell_size: w.dims.dx,
+        dt,
+        gravity: w.gravity,
+        velocity_field: &w.grid,
+        boundary: w,
+        domain_min: w.dims.origin,
+        domain_max: w.dims.max_corner(),
     }
 }

@@ -166,6 +166,27 @@ pub struct SpumeSimDesc {
     pub log_callback: SpumeLogFn,
     /// Passed to log_callback.
     pub log_user_data: *mut c_void,
+    /// Curvature flow iterations on the depth map (Eq. 9). Default 16.
+    pub curvature_iterations: u32,
+    /// Foam born per m^2 of candidate surface per second at full Weber potential. Default 20000.
+    pub spawn_rate: f32,
+    /// Weber numbers over which the spawn potential rises from 0 to 1. Defaults 20, 2000.
+    pub weber_min: f32,
+    pub weber_max: f32,
+    /// Lifespan of new foam (s). Default 3.
+    pub foam_lifetime: f32,
+    /// Lifespan regained per second per m/s of speed (s/m). Default 0.5.
+    pub momentum_gain: f32,
+    /// Most foam particles per screen map node (0 = no limit). Default 16.
+    pub max_screen_density: u32,
+    /// Air drag on spray (1/s). Default 0.5.
+    pub spray_drag: f32,
+    /// Bubble buoyancy k_b. Default 2.
+    pub bubble_buoyancy: f32,
+    /// Bubble drag k_d toward the water velocity, in [0, 1]. Default 0.8.
+    pub bubble_drag: f32,
+    /// Surface foam cohesion strength in [0, 1]. Default 0.25.
+    pub cohesion: f32,
 }
 
 /// A camera: the host's own view and projection matrices. Fill with SPUME_CAMERA_DESC_INIT (a
@@ -336,6 +357,18 @@ pub struct SpumeStats {
     pub ms_advect: f32,
     pub ms_solids: f32,
     pub ms_sources: f32,
+    /// Foam stages: screen maps (Eq. 1-5), curvature flow (Eq. 9), candidates and marching squares
+    /// (Eq. 6, 10), spawning (Eq. 7-8), advection, dissolution.
+    pub ms_maps: f32,
+    pub ms_curvature: f32,
+    pub ms_candidates: f32,
+    pub ms_spawn: f32,
+    pub ms_foam_advect: f32,
+    pub ms_dissolve: f32,
+    /// Foam spawns refused because max_foam_particles was reached.
+    pub foam_refused: u32,
+    /// Foam particles of each SPUME_FOAM_KIND_* after the step.
+    pub foam_by_kind: [u32; 4],
 }
 
 /// A simulation handle (opaque). One thread at a time; separate handles are independent.
@@ -597,6 +630,17 @@ fn default_sim_desc() -> SpumeSimDesc {
         projective_spacing: d.foam.projective_spacing,
         log_callback: None,
         log_user_data: std::ptr::null_mut(),
+        curvature_iterations: d.foam.curvature_iterations,
+        spawn_rate: d.foam.spawn_rate,
+        weber_min: d.foam.weber_min,
+        weber_max: d.foam.weber_max,
+        foam_lifetime: d.foam.lifetime,
+        momentum_gain: d.foam.momentum_gain,
+        max_screen_density: d.foam.max_screen_density,
+        spray_drag: d.foam.spray_drag,
+        bubble_buoyancy: d.foam.bubble_buoyancy,
+        bubble_drag: d.foam.bubble_drag,
+        cohesion: d.foam.cohesion,
     }
 }
 
@@ -649,6 +693,17 @@ fn sim_desc_from_c(c: &SpumeSimDesc) -> Call<SimDesc> {
             gamma: c.gamma,
             inertia_k: c.inertia_k,
             projective_spacing: c.projective_spacing,
+            curvature_iterations: c.curvature_iterations,
+            spawn_rate: c.spawn_rate,
+            weber_min: c.weber_min,
+            weber_max: c.weber_max,
+            lifetime: c.foam_lifetime,
+            momentum_gain: c.momentum_gain,
+            max_screen_density: c.max_screen_density,
+            spray_drag: c.spray_drag,
+            bubble_buoyancy: c.bubble_buoyancy,
+            bubble_drag: c.bubble_drag,
+            cohesion: c.cohesion,
         },
     })
 }
@@ -1366,8 +1421,8 @@ pub unsafe extern "C" fn spume_sim_step(sim: *mut SpumeSim, dt: f32) -> SpumeSta
     finish(sim, r)
 }
 
-/// Borrowed view of the foam particles (see SpumeFoamBuffer for its lifetime). Empty (count 0)
-/// until the foam stages land.
+/// Borrowed view of the foam particles (see SpumeFoamBuffer for its lifetime). Foam is found from
+/// the camera set with spume_sim_set_projection_matrix: without a camera there is none.
 #[no_mangle]
 pub unsafe extern "C" fn spume_sim_get_foam_buffer(
     sim: *const SpumeSim,
@@ -1375,14 +1430,25 @@ pub unsafe extern "C" fn spume_sim_get_foam_buffer(
 ) -> SpumeStatus {
     let r = with_sim(sim, |s| {
         let o = req_mut(out, "out")?;
+        let f = s.sim.foam();
+        let n = f.len();
+        let nn = |p: *const f32| if n == 0 { std::ptr::null() } else { p };
         *o = SpumeFoamBuffer {
-            count: 0,
-            positions: std::ptr::null(),
-            velocities: std::ptr::null(),
-            lifetimes: std::ptr::null(),
-            kinds: std::ptr::null(),
-            angular_speeds: std::ptr::null(),
-            ids: std::ptr::null(),
+            count: n,
+            positions: nn(f.x.as_ptr() as *const f32),
+            velocities: nn(f.v.as_ptr() as *const f32),
+            lifetimes: nn(f.life.as_ptr()),
+            kinds: if n == 0 {
+                std::ptr::null()
+            } else {
+                f.kind.as_ptr()
+            },
+            angular_speeds: nn(f.angular_speed.as_ptr()),
+            ids: if n == 0 {
+                std::ptr::null()
+            } else {
+                f.id.as_ptr()
+            },
             generation: s.generation,
         };
         Ok(())
@@ -1400,9 +1466,10 @@ pub unsafe extern "C" fn spume_sim_copy_foam(
     capacity: usize,
     out_count: *mut usize,
 ) -> SpumeStatus {
-    let r = with_sim(sim, |_s| {
+    let r = with_sim(sim, |s| {
         let oc = req_mut(out_count, "out_count")?;
-        let count = 0usize;
+        let f = s.sim.foam();
+        let count = f.len();
         if capacity < count {
             *oc = count;
             return Err(fail(
@@ -1413,7 +1480,94 @@ pub unsafe extern "C" fn spume_sim_copy_foam(
         if count > 0 && dst.is_null() {
             return Err(fail(SPUME_ERR_NULL_ARGUMENT, "dst is NULL"));
         }
+        for i in 0..count {
+            let rec = SpumeFoamParticle {
+                position: f.x[i].into(),
+                velocity: f.v[i].into(),
+                lifetime: f.life[i],
+                kind: f.kind[i],
+                angular_speed: f.angular_speed[i],
+                reserved: 0,
+                id: f.id[i],
+            };
+            // SAFETY: dst holds capacity >= count records.
+            unsafe { dst.add(i).write_unaligned(rec) };
+        }
         *oc = count;
+        Ok(())
+    });
+    finish(sim, r)
+}
+
+/// Screen map kinds for spume_sim_get_screen_map.
+pub const SPUME_SCREEN_MAP_DEPTH: u32 = 0;
+/// Acceleration map D (m/s^2).
+pub const SPUME_SCREEN_MAP_ACCELERATION: u32 = 1;
+/// Curvature map F (1/m, positive at crests).
+pub const SPUME_SCREEN_MAP_CURVATURE: u32 = 2;
+/// Candidates: 0 none, 1 in C, 2 in C*.
+pub const SPUME_SCREEN_MAP_CANDIDATES: u32 = 3;
+
+/// A screen map of the last step, copied into the caller's buffer of width * height floats (row 0 at
+/// the top). Depth is +infinity where no water is seen.
+#[repr(C)]
+#[derive(Clone, Copy)]
+pub struct SpumeScreenMap {
+    pub width: u32,
+    pub height: u32,
+    /// Pixels per map node (the projective spacing h).
+    pub spacing: f32,
+}
+
+/// Copies a screen map of the last step (SPUME_SCREEN_MAP_*) into data (capacity floats) and its
+/// size into out. SPUME_ERR_NOT_FOUND before a step with a camera; SPUME_ERR_BUFFER_TOO_SMALL (with
+/// out filled, data untouched) if capacity < width * height.
+#[no_mangle]
+pub unsafe extern "C" fn spume_sim_get_screen_map(
+    sim: *const SpumeSim,
+    kind: u32,
+    data: *mut f32,
+    capacity: usize,
+    out: *mut SpumeScreenMap,
+) -> SpumeStatus {
+    let r = with_sim(sim, |s| {
+        let k = match kind {
+            SPUME_SCREEN_MAP_DEPTH => crate::screen::MapKind::Depth,
+            SPUME_SCREEN_MAP_ACCELERATION => crate::screen::MapKind::Acceleration,
+            SPUME_SCREEN_MAP_CURVATURE => crate::screen::MapKind::Curvature,
+            SPUME_SCREEN_MAP_CANDIDATES => crate::screen::MapKind::Candidates,
+            v => {
+                return Err(fail(
+                    SPUME_ERR_INVALID_ARGUMENT,
+                    format!("screen map kind {v} is not a SPUME_SCREEN_MAP_* value"),
+                ))
+            }
+        };
+        let o = req_mut(out, "out")?;
+        let m = s.sim.screen_maps().ok_or_else(|| {
+            fail(
+                SPUME_ERR_NOT_FOUND,
+                "no screen maps yet: set a camera and step",
+            )
+        })?;
+        *o = SpumeScreenMap {
+            width: m.nx as u32,
+            height: m.ny as u32,
+            spacing: m.spacing,
+        };
+        let need = m.nx * m.ny;
+        if capacity < need {
+            return Err(fail(
+                SPUME_ERR_BUFFER_TOO_SMALL,
+                format!("data holds {capacity} floats, the map needs {need}"),
+            ));
+        }
+        if data.is_null() {
+            return Err(fail(SPUME_ERR_NULL_ARGUMENT, "data is NULL"));
+        }
+        let v = m.view(k);
+        // SAFETY: data holds capacity >= need floats.
+        unsafe { std::ptr::copy_nonoverlapping(v.as_ptr(), data, need) };
         Ok(())
     });
     finish(sim, r)
@@ -1470,9 +1624,9 @@ pub unsafe extern "C" fn spume_sim_get_stats(
             step: st.step,
             time: st.time,
             water_count: s.sim.water_count() as u32,
-            foam_count: 0,
-            foam_spawned: 0,
-            foam_dissolved: 0,
+            foam_count: st.foam.count,
+            foam_spawned: st.foam.spawned,
+            foam_dissolved: st.foam.dissolved + st.foam.thinned,
             substeps: w.substeps,
             cfl: w.cfl,
             cfl_limited: w.cfl_limited as u32,
@@ -1493,6 +1647,14 @@ pub unsafe extern "C" fn spume_sim_get_stats(
             ms_advect: t.advect_ms,
             ms_solids: t.solids_ms,
             ms_sources: t.sources_ms,
+            ms_maps: st.foam.timings.maps_ms,
+            ms_curvature: st.foam.timings.curvature_ms,
+            ms_candidates: st.foam.timings.candidates_ms,
+            ms_spawn: st.foam.timings.spawn_ms,
+            ms_foam_advect: st.foam.timings.advect_ms,
+            ms_dissolve: st.foam.timings.dissolve_ms,
+            foam_refused: st.foam.refused,
+            foam_by_kind: st.foam.by_kind,
         };
         Ok(())
     });

@@ -540,42 +540,56 @@ impl Flip {
     /// Pushes particles out of solids (exact distance, small margin) and inside the domain walls;
     /// velocity into a surface is removed relative to the surface's own velocity.
     fn keep_out_of_solids(&mut self, exec: &Exec, at: &SolidsAt) {
-        let lo = self.dims.origin;
-        let hi = self.dims.max_corner();
-        let wall = 1e-3 * self.dims.dx;
-        let margin = 0.05 * self.dims.dx;
-        let has_solids = !at.is_empty();
+        let (lo, hi) = (self.dims.origin, self.dims.max_corner());
+        let dx = self.dims.dx;
         exec.chunks_mut2(&mut self.p.x, &mut self.p.v, CHUNK, |_, xc, vc| {
             for (x, v) in xc.iter_mut().zip(vc.iter_mut()) {
-                // Alternate between the solids and the walls, so a particle in a corner between a
-                // solid and a wall settles outside both.
-                for _ in 0..4 {
-                    let mut hit_any = false;
-                    if has_solids {
-                        if let Some(hit) = at.penetration(x, margin) {
-                            hit_any = true;
-                            *x += hit.normal * (margin - hit.distance);
-                            let rel = (*v - hit.velocity).dot(&hit.normal);
-                            if rel < 0.0 {
-                                *v -= hit.normal * rel;
-                            }
-                        }
-                    }
-                    for a in 0..3 {
-                        if x[a] < lo[a] + wall {
-                            x[a] = lo[a] + wall;
-                            v[a] = v[a].max(0.0);
-                        } else if x[a] > hi[a] - wall {
-                            x[a] = hi[a] - wall;
-                            v[a] = v[a].min(0.0);
-                        }
-                    }
-                    if !hit_any {
-                        break;
-                    }
-                }
+                push_out(at, lo, hi, dx, x, v);
             }
         });
+    }
+}
+
+impl crate::frame::Boundary for Flip {
+    fn keep_inside(&self, x: &mut [Vec3], v: &mut [Vec3]) {
+        let at = SolidsAt::new(&self.solids, 1.0, 1.0);
+        let (lo, hi) = (self.dims.origin, self.dims.max_corner());
+        for (x, v) in x.iter_mut().zip(v.iter_mut()) {
+            push_out(&at, lo, hi, self.dims.dx, x, v);
+        }
+    }
+}
+
+/// Moves one point out of the solids and inside the walls [lo, hi], alternating so a point in a
+/// corner between a solid and a wall settles outside both.
+#[inline]
+fn push_out(at: &SolidsAt, lo: Vec3, hi: Vec3, dx: f32, x: &mut Vec3, v: &mut Vec3) {
+    let wall = 1e-3 * dx;
+    let margin = 0.05 * dx;
+    for _ in 0..4 {
+        let mut hit_any = false;
+        if !at.is_empty() {
+            if let Some(hit) = at.penetration(x, margin) {
+                hit_any = true;
+                *x += hit.normal * (margin - hit.distance);
+                let rel = (*v - hit.velocity).dot(&hit.normal);
+                if rel < 0.0 {
+                    *v -= hit.normal * rel;
+                }
+            }
+        }
+        for a in 0..3 {
+            if x[a] < lo[a] + wall {
+                x[a] = lo[a] + wall;
+                v[a] = v[a].max(0.0);
+            } else if x[a] > hi[a] - wall {
+                x[a] = hi[a] - wall;
+                v[a] = v[a].min(0.0);
+            }
+        }
+        if !hit_any {
+            break;
+        }
     }
 }
 

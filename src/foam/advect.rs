@@ -1,0 +1,127 @@
+//! Advection per kind, then re-classification by the number of water neighbours (Ihmsen et al.
+//! 2012: fewer than 6 spray, more than 20 bubble, else foam on the surface, which keeps its label:
+//! WAVE if born in C*, else SURFACE).
+//! - spray: ballistic under gravity with air drag;
+//! - WAVE: carried by the water velocity field;
+//! - SURFACE: carried by the water and held together by a short-range spring between foam particles
+//!   (the "cloudy" surface foam of Kim & Lee 2021): pairs closer than the rest spacing push apart,
+//!   pairs a little farther pull together;
+//! - bubble: buoyancy and drag toward the water, v += dt (-k_b g) + k_d (u - v).
+
+use super::{FoamSet, BUBBLE, SPRAY, SURFACE};
+use crate::desc::FoamParams;
+use crate::frame::WaterFrame;
+use crate::math::Vec3;
+use crate::neighbors::NeighborGrid;
+use crate::par::{Exec, CHUNK};
+
+/// Neighbour radius for the kinds: one water cell (about 33 particles in the bulk at 8 per cell).
+fn neighbor_radius(frame: &WaterFrame) -> f32 {
+    frame.cell_size
+}
+
+/// Rest spacing of surface foam (m).
+pub fn foam_spacing(frame: &WaterFrame) -> f32 {
+    0.5 * frame.particle_radius
+}
+
+pub fn advect(
+    exec: &Exec,
+    f: &mut FoamSet,
+    frame: &WaterFrame,
+    _grid: &NeighborGrid,
+    p: &FoamParams,
+    dt: f32,
+) {
+    if f.is_empty() {
+        return;
+    }
+    let g = frame.gravity;
+    let vel = frame.velocity_field;
+    let kinds = &f.kind;
+    exec.chunks_mut2(&mut f.x, &mut f.v, CHUNK, |s, xc, vc| {
+        for (o, (x, v)) in xc.iter_mut().zip(vc.iter_mut()).enumerate() {
+            match kinds[s + o] {
+                SPRAY => {
+                    *v += (g - *v * p.spray_drag) * dt;
+                    *x += *v * dt;
+                }
+                BUBBLE => {
+                    let u = vel.sample(x);
+                    *v += -g * (p.bubble_buoyancy * dt) + (u - *v) * p.bubble_drag;
+                    *x += *v * dt;
+                }
+                _ => {
+                    // RK2 through the water's velocity field.
+                    let u = vel.sample(x);
+                    let mid = *x + u * (0.5 * dt);
+                    *v = vel.sample(&mid);
+                    *x += *v * dt;
+                }
+            }
+        }
+    });
+    cohesion(exec, f, frame, p);
+    exec.chunks_mut2(&mut f.x, &mut f.v, CHUNK, |_, xc, vc| {
+        frame.boundary.keep_inside(xc, vc)
+    });
+}
+
+/// One Jacobi pass of the surface-foam spring (positions only).
+fn cohesion(exec: &Exec, f: &mut FoamSet, frame: &WaterFrame, p: &FoamParams) {
+    if p.cohesion <= 0.0 {
+        return;
+    }
+    let r0 = foam_spacing(frame);
+    let reach = 2.0 * r0;
+    let surf: Vec<u32> = (0..f.len() as u32)
+        .filter(|&i| f.kind[i as usize] == SURFACE)
+        .collect();
+    if surf.is_empty() {
+        return;
+    }
+    let pts: Vec<Vec3> = surf.iter().map(|&i| f.x[i as usize]).collect();
+    let grid = NeighborGrid::build(exec, &pts, reach, frame.domain_min, frame.domain_max);
+    let mut moved = pts.clone();
+    let pr = &pts;
+    exec.chunks_mut(&mut moved, CHUNK, |s, c| {
+        for (o, y) in c.iter_mut().enumerate() {
+            let i = s + o;
+            let xi = pr[i];
+            let mut d = Vec3::zeros();
+            grid.for_each_candidate(&xi, reach, |j| {
+                let j = j as usize;
+                if j == i {
+                    return;
+                }
+                let r = pr[j] - xi;
+                let l = r.norm();
+                if l > 1e-12 && l < reach {
+                    d += r * (0.5 * (l - r0) / l);
+                }
+            });
+            *y = xi + (d * p.cohesion).cap_magnitude(0.5 * r0);
+        }
+    });
+    for (k, &i) in surf.iter().enumerate() {
+        f.x[i as usize] = moved[k];
+    }
+}
+
+/// Re-classifies every particle by its number of water neighbours.
+pub fn classify(exec: &Exec, f: &mut FoamSet, frame: &WaterFrame, grid: &NeighborGrid) {
+    let r = neighbor_radius(frame);
+    let (x, label) = (&f.x, &f.label);
+    exec.chunks_mut(&mut f.kind, CHUNK, |s, c| {
+        for (o, k) in c.iter_mut().enumerate() {
+            let n = grid.count_within(frame.positions, &x[s + o], r);
+            *k = if n < 6 {
+                SPRAY
+            } else if n > 20 {
+                BUBBLE
+            } else {
+                label[s + o]
+            };
+        }
+    });
+}

@@ -1,0 +1,199 @@
+//! Foam particles: spawned from the screen-space candidates (Sec. 3.1.2), advected per kind
+//! (spray, wave, surface, bubble; Ihmsen et al. 2012, Kim & Lee 2021), dissolved by lifespan and
+//! screen density (Sec. 3.2.3). Reads the water only through `WaterFrame`.
+
+pub mod advect;
+pub mod dissolve;
+pub mod spawn;
+
+use crate::desc::FoamParams;
+use crate::frame::WaterFrame;
+use crate::math::camera::Camera;
+use crate::neighbors::NeighborGrid;
+use crate::par::Exec;
+use crate::screen::{self, ScreenMaps, ScreenParams};
+use std::time::Instant;
+
+/// Foam kinds as the C ABI numbers them.
+pub const SPRAY: u32 = 0;
+pub const WAVE: u32 = 1;
+pub const SURFACE: u32 = 2;
+pub const BUBBLE: u32 = 3;
+
+/// Foam particles, structure of arrays.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct FoamSet {
+    pub x: Vec<crate::math::Vec3>,
+    pub v: Vec<crate::math::Vec3>,
+    /// Remaining lifespan (s).
+    pub life: Vec<f32>,
+    /// Current kind (SPRAY, WAVE, SURFACE, BUBBLE).
+    pub kind: Vec<u32>,
+    /// Kind of foam on the surface this particle is: WAVE (born in C*) or SURFACE.
+    pub label: Vec<u32>,
+    /// |omega| of the water around the particle (rad/s); 0 until the angular stage runs.
+    pub angular_speed: Vec<f32>,
+    /// Stable ids, unique over the simulation's life.
+    pub id: Vec<u64>,
+}
+
+impl FoamSet {
+    pub fn len(&self) -> usize {
+        self.x.len()
+    }
+    pub fn is_empty(&self) -> bool {
+        self.x.is_empty()
+    }
+    pub fn retain_mask(&mut self, keep: &[bool]) {
+        fn f<T: Copy>(v: &mut Vec<T>, keep: &[bool]) {
+            let mut n = 0;
+            for i in 0..v.len() {
+                if keep[i] {
+                    v[n] = v[i];
+                    n += 1;
+                }
+            }
+            v.truncate(n);
+        }
+        f(&mut self.x, keep);
+        f(&mut self.v, keep);
+        f(&mut self.life, keep);
+        f(&mut self.kind, keep);
+        f(&mut self.label, keep);
+        f(&mut self.angular_speed, keep);
+        f(&mut self.id, keep);
+    }
+}
+
+/// Milliseconds of each foam stage in the last step.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct FoamTimings {
+    pub maps_ms: f32,
+    pub curvature_ms: f32,
+    pub candidates_ms: f32,
+    pub spawn_ms: f32,
+    pub advect_ms: f32,
+    pub dissolve_ms: f32,
+}
+
+/// What the foam did in the last step.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct FoamStats {
+    pub count: u32,
+    pub spawned: u32,
+    /// Spawns refused because max_foam_particles was reached.
+    pub refused: u32,
+    /// Removed by lifespan.
+    pub dissolved: u32,
+    /// Removed by the screen-density limit.
+    pub thinned: u32,
+    /// Count of each kind after the step.
+    pub by_kind: [u32; 4],
+    pub triangles: u32,
+    pub timings: FoamTimings,
+}
+
+/// The foam of one simulation.
+#[derive(Default)]
+pub struct FoamStage {
+    pub set: FoamSet,
+    pub maps: Option<ScreenMaps>,
+    pub stats: FoamStats,
+    next_id: u64,
+    steps: u64,
+}
+
+impl FoamStage {
+    /// Runs the foam for the water frame of the step just taken.
+    pub fn step(
+        &mut self,
+        exec: &Exec,
+        frame: &WaterFrame,
+        camera: Option<&Camera>,
+        p: &FoamParams,
+        seed: u64,
+        dt: f32,
+    ) {
+        let ms = |t: Instant| t.elapsed().as_secs_f32() * 1e3;
+        let mut st = FoamStats::default();
+        let mut tm = FoamTimings::default();
+        let t0 = Instant::now();
+        let grid = NeighborGrid::build(
+            exec,
+            frame.positions,
+            frame.cell_size,
+            frame.domain_min,
+            frame.domain_max,
+        );
+        advect::advect(exec, &mut self.set, frame, &grid, p, dt);
+        tm.advect_ms = ms(t0);
+
+        self.maps = None;
+        if let Some(cam) = camera {
+            let sp = ScreenParams {
+                spacing: p.projective_spacing,
+                gamma: p.gamma,
+                beta: p.beta,
+                curvature_iterations: p.curvature_iterations,
+                curvature_length: curvature_length(frame),
+                radius: frame.particle_radius,
+            };
+            let t0 = Instant::now();
+            let mut m = screen::maps::splat(exec, frame, cam, sp.spacing, sp.radius);
+            tm.maps_ms = ms(t0);
+            let t0 = Instant::now();
+            m.curvature = screen::curvature::curvature_flow(
+                exec,
+                &mut m,
+                cam,
+                sp.curvature_iterations,
+                sp.radius,
+            );
+            tm.curvature_ms = ms(t0);
+            let t0 = Instant::now();
+            m.candidates = screen::candidates::classify(&m, &sp);
+            let tris = screen::candidates::triangulate(&m, &sp);
+            st.triangles = tris.len() as u32;
+            tm.candidates_ms = ms(t0);
+            let t0 = Instant::now();
+            let born = spawn::spawn(frame, cam, &m, &tris, p, seed, self.steps, dt);
+            for b in born {
+                if self.set.len() >= p.max_foam_particles as usize {
+                    st.refused += 1;
+                    continue;
+                }
+                self.set.x.push(b.x);
+                self.set.v.push(b.v);
+                self.set.life.push(p.lifetime);
+                self.set.kind.push(b.label);
+                self.set.label.push(b.label);
+                self.set.angular_speed.push(0.0);
+                self.set.id.push(self.next_id);
+                self.next_id += 1;
+                st.spawned += 1;
+            }
+            tm.spawn_ms = ms(t0);
+            self.maps = Some(m);
+        }
+        let t0 = Instant::now();
+        advect::classify(exec, &mut self.set, frame, &grid);
+        let (dissolved, thinned) =
+            dissolve::dissolve(&mut self.set, camera, self.maps.as_ref(), p, seed, dt);
+        st.dissolved = dissolved;
+        st.thinned = thinned;
+        tm.dissolve_ms = ms(t0);
+        st.count = self.set.len() as u32;
+        for &k in &self.set.kind {
+            st.by_kind[k as usize] += 1;
+        }
+        st.timings = tm;
+        self.stats = st;
+        self.steps += 1;
+    }
+}
+
+/// Length that makes curvature dimensionless: a hundredth of the domain's largest extent, so
+/// beta = 0.1 selects radii of curvature below a tenth of the domain at any size and resolution.
+pub fn curvature_length(frame: &WaterFrame) -> f32 {
+    (frame.domain_max - frame.domain_min).max() / 100.0
+}

@@ -1,0 +1,87 @@
+//! Spawning (Sec. 3.1.2): candidate triangles unprojected to 3D (Eq. 7-8), foam per triangle from the
+//! Weber number We = rho |u|^2 l / sigma of the water there, clamped as Ihmsen et al. (2012) clamp
+//! their potentials, times the triangle's area, a rate and dt. Positions uniform in the triangle,
+//! jittered along the view ray by at most the water particle radius. Counter-based random numbers.
+
+use super::{SURFACE, WAVE};
+use crate::desc::FoamParams;
+use crate::frame::WaterFrame;
+use crate::math::camera::Camera;
+use crate::math::rng::{hash4, unit, unit3};
+use crate::math::Vec3;
+use crate::screen::candidates::ScreenTriangle;
+use crate::screen::ScreenMaps;
+
+/// Water density (kg/m^3) and surface tension of water against air (N/m) for the Weber number.
+pub const RHO: f32 = 1000.0;
+pub const SIGMA: f32 = 0.0728;
+const STREAM: u64 = 11;
+
+/// A foam particle to be born.
+#[derive(Clone, Copy, Debug)]
+pub struct Birth {
+    pub x: Vec3,
+    pub v: Vec3,
+    pub label: u32,
+}
+
+/// Ihmsen's clamp: (min(We, max) - min(We, min)) / (max - min), in [0, 1].
+#[inline]
+pub fn potential(we: f32, we_min: f32, we_max: f32) -> f32 {
+    ((we.min(we_max) - we.min(we_min)) / (we_max - we_min).max(1e-30)).clamp(0.0, 1.0)
+}
+
+#[allow(clippy::too_many_arguments)]
+pub fn spawn(
+    frame: &WaterFrame,
+    cam: &Camera,
+    m: &ScreenMaps,
+    tris: &[ScreenTriangle],
+    p: &FoamParams,
+    seed: u64,
+    step: u64,
+    dt: f32,
+) -> Vec<Birth> {
+    let h = m.spacing;
+    let l = frame.cell_size;
+    let r = frame.particle_radius;
+    let eye = cam.eye();
+    let fwd = cam.forward_world();
+    let mut out = Vec::new();
+    for (ti, t) in tris.iter().enumerate() {
+        let w =
+            t.v.map(|q| cam.unproject(&Vec3::new(q[0] * h, q[1] * h, q[2])));
+        let area = 0.5 * (w[1] - w[0]).cross(&(w[2] - w[0])).norm();
+        if !(area > 0.0 && area.is_finite()) {
+            continue;
+        }
+        let c = (w[0] + w[1] + w[2]) / 3.0;
+        let u = frame.velocity_field.sample(&c);
+        let we = RHO * u.norm_squared() * l / SIGMA;
+        let expect = potential(we, p.weber_min, p.weber_max) * area * p.spawn_rate * dt;
+        let whole = expect.floor();
+        let h0 = hash4(seed, STREAM, step, ti as u64);
+        let n = whole as u64 + u64::from(unit(h0) < expect - whole);
+        for s in 0..n {
+            let hs = hash4(seed, STREAM + 1, step, ((ti as u64) << 20) | s);
+            let [r1, r2, r3] = unit3(hs);
+            let a = r1.sqrt();
+            let mut x = w[0] * (1.0 - a) + w[1] * (a * (1.0 - r2)) + w[2] * (a * r2);
+            let ray = if cam.is_perspective() {
+                (x - eye).normalize()
+            } else {
+                fwd
+            };
+            x += ray * ((2.0 * r3 - 1.0) * r);
+            if !cam.sees(&x) {
+                continue;
+            }
+            out.push(Birth {
+                x,
+                v: frame.velocity_field.sample(&x),
+                label: if t.crest { WAVE } else { SURFACE },
+            });
+        }
+    }
+    out
+}

@@ -1,0 +1,132 @@
+//! Cell-sorted particle index shared by every stage that needs neighbours (foam kinds, cohesion,
+//! the angular momentum sums): a stable counting sort of point indices into cells of a given size,
+//! so queries visit neighbours in a fixed order (deterministic for any worker count).
+
+use crate::math::Vec3;
+use crate::par::{Exec, CHUNK};
+
+/// Points binned into cubic cells of size `h` over a box.
+#[derive(Clone, Debug, Default)]
+pub struct NeighborGrid {
+    origin: Vec3,
+    h: f32,
+    inv_h: f32,
+    n: [usize; 3],
+    start: Vec<u32>,
+    /// Point indices, sorted by cell (stable).
+    pub items: Vec<u32>,
+}
+
+impl NeighborGrid {
+    /// Bins `points` into cells of size `h` covering [lo, hi] (points outside are clamped in).
+    pub fn build(exec: &Exec, points: &[Vec3], h: f32, lo: Vec3, hi: Vec3) -> Self {
+        let ext = hi - lo;
+        let n = [0, 1, 2].map(|a| ((ext[a] / h).ceil() as usize).clamp(1, 1 << 12));
+        let mut g = NeighborGrid {
+            origin: lo,
+            h,
+            inv_h: 1.0 / h,
+            n,
+            start: vec![0; n[0] * n[1] * n[2] + 1],
+            items: vec![0; points.len()],
+        };
+        let mut keys = vec![0u32; points.len()];
+        {
+            let gr = &g;
+            exec.chunks_mut(&mut keys, CHUNK, |s, c| {
+                for (o, k) in c.iter_mut().enumerate() {
+                    *k = gr.cell_of(&points[s + o]) as u32;
+                }
+            });
+        }
+        for &k in &keys {
+            g.start[k as usize + 1] += 1;
+        }
+        for c in 0..g.start.len() - 1 {
+            g.start[c + 1] += g.start[c];
+        }
+        let mut next = g.start.clone();
+        for (i, &k) in keys.iter().enumerate() {
+            let slot = &mut next[k as usize];
+            g.items[*slot as usize] = i as u32;
+            *slot += 1;
+        }
+        g
+    }
+
+    #[inline]
+    fn coords(&self, p: &Vec3) -> [usize; 3] {
+        let g = (p - self.origin) * self.inv_h;
+        [0, 1, 2].map(|a| (g[a].max(0.0) as usize).min(self.n[a] - 1))
+    }
+
+    #[inline]
+    fn cell_of(&self, p: &Vec3) -> usize {
+        let [i, j, k] = self.coords(p);
+        i + self.n[0] * (j + self.n[1] * k)
+    }
+
+    /// Cell size.
+    pub fn cell_size(&self) -> f32 {
+        self.h
+    }
+
+    /// Calls `f(index)` for every point in the cells within `radius` of `p` (radius <= cell size
+    /// visits the 27 surrounding cells), in a fixed order. Distances are the caller's to test.
+    #[inline]
+    pub fn for_each_candidate(&self, p: &Vec3, radius: f32, mut f: impl FnMut(u32)) {
+        let reach = (radius * self.inv_h).ceil().max(1.0) as usize;
+        let [i, j, k] = self.coords(p);
+        for kk in k.saturating_sub(reach)..(k + reach + 1).min(self.n[2]) {
+            for jj in j.saturating_sub(reach)..(j + reach + 1).min(self.n[1]) {
+                let row = self.n[0] * (jj + self.n[1] * kk);
+                let (a, b) = (i.saturating_sub(reach), (i + reach + 1).min(self.n[0]));
+                let (s, e) = (self.start[row + a] as usize, self.start[row + b] as usize);
+                for &it in &self.items[s..e] {
+                    f(it);
+                }
+            }
+        }
+    }
+
+    /// Number of points within `radius` of `p`.
+    pub fn count_within(&self, points: &[Vec3], p: &Vec3, radius: f32) -> u32 {
+        let r2 = radius * radius;
+        let mut n = 0;
+        self.for_each_candidate(p, radius, |i| {
+            if (points[i as usize] - p).norm_squared() <= r2 {
+                n += 1;
+            }
+        });
+        n
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn counts_match_brute_force() {
+        let pts: Vec<Vec3> = (0..2000u64)
+            .map(|i| {
+                let u = crate::math::rng::unit3(crate::math::rng::hash4(5, 0, i, 0));
+                Vec3::new(u[0], u[1], u[2])
+            })
+            .collect();
+        let g = NeighborGrid::build(
+            &Exec::new(2).unwrap(),
+            &pts,
+            0.1,
+            Vec3::zeros(),
+            Vec3::repeat(1.0),
+        );
+        for q in pts.iter().step_by(37) {
+            let brute = pts
+                .iter()
+                .filter(|p| (*p - q).norm_squared() <= 0.01)
+                .count() as u32;
+            assert_eq!(g.count_within(&pts, q, 0.1), brute);
+        }
+    }
+}

@@ -1,0 +1,115 @@
+//! Eq. 9: screen-space curvature flow of the depth map (van der Laan et al. 2009), dz/dt = H, with
+//! H the mean curvature of the depth surface from C_x = 2 / (V_x P00), C_y = 2 / (V_y P11), and zero
+//! derivatives across depth jumps. Returns F, the mean curvature of the flowed surface in world units
+//! (1/m, positive where the surface bulges toward the camera: crests).
+
+use super::ScreenMaps;
+use crate::math::camera::Camera;
+use crate::par::Exec;
+
+/// Per node: (H in 1/pixel by van der Laan's formula, world size of a pixel at that depth).
+#[inline]
+fn mean_curvature(
+    m: &ScreenMaps,
+    z: &[f32],
+    i: usize,
+    j: usize,
+    c: (f32, f32),
+    persp: bool,
+    jump: f32,
+) -> (f32, f32) {
+    let (nx, ny, h) = (m.nx, m.ny, m.spacing);
+    let k = i + nx * j;
+    let z0 = z[k];
+    let ok = |a: usize| z[a].is_finite() && (z[a] - z0).abs() < jump;
+    let at = |di: isize, dj: isize| -> Option<f32> {
+        let (a, b) = (i as isize + di, j as isize + dj);
+        if a < 0 || b < 0 || a >= nx as isize || b >= ny as isize {
+            return None;
+        }
+        let q = a as usize + nx * b as usize;
+        if ok(q) {
+            Some(z[q])
+        } else {
+            None
+        }
+    };
+    let d1 = |p: Option<f32>, n: Option<f32>| match (p, n) {
+        (Some(p), Some(n)) => (0.5 * (p - n), p - 2.0 * z0 + n),
+        (Some(p), None) => (p - z0, 0.0),
+        (None, Some(n)) => (z0 - n, 0.0),
+        (None, None) => (0.0, 0.0),
+    };
+    let (zx, zxx) = d1(at(1, 0), at(-1, 0));
+    let (zy, zyy) = d1(at(0, 1), at(0, -1));
+    let zxy = match (at(1, 1), at(-1, -1), at(1, -1), at(-1, 1)) {
+        (Some(a), Some(b), Some(c2), Some(d)) => 0.25 * (a + b - c2 - d),
+        _ => 0.0,
+    };
+    // Node differences to pixel derivatives.
+    let (zx, zy, zxx, zyy, zxy) = (zx / h, zy / h, zxx / (h * h), zyy / (h * h), zxy / (h * h));
+    let (cx, cy) = c;
+    let zeta = if persp { z0 } else { 1.0 };
+    let d = cy * cy * zx * zx + cx * cx * zy * zy + cx * cx * cy * cy * zeta * zeta;
+    let zt = if persp { cx * cx * cy * cy * z0 } else { 0.0 };
+    let dd_x = 2.0 * (cy * cy * zx * zxx + cx * cx * zy * zxy + zt * zx);
+    let dd_y = 2.0 * (cy * cy * zx * zxy + cx * cx * zy * zyy + zt * zy);
+    let ex = 0.5 * zx * dd_x - zxx * d;
+    let ey = 0.5 * zy * dd_y - zyy * d;
+    let hv = (cy * ex + cx * ey) / (2.0 * d.powf(1.5)).max(1e-30);
+    let pixel = (cx * cy).sqrt() * zeta;
+    (hv, pixel)
+}
+
+/// Runs the flow on `m.depth` (smoothing it in place) and returns F.
+pub fn curvature_flow(
+    exec: &Exec,
+    m: &mut ScreenMaps,
+    cam: &Camera,
+    iterations: u32,
+    radius: f32,
+) -> Vec<f32> {
+    let [vw, vh] = cam.viewport();
+    let p = &cam.projection;
+    let c = (
+        2.0 / (vw as f32 * p[(0, 0)].abs().max(1e-12)),
+        2.0 / (vh as f32 * p[(1, 1)].abs().max(1e-12)),
+    );
+    let persp = cam.is_perspective();
+    let jump = 4.0 * radius;
+    let nx = m.nx;
+    let h = m.spacing;
+    for _ in 0..iterations {
+        let z = m.depth.clone();
+        let mm = &*m;
+        let zr = &z;
+        let mut out = z.clone();
+        exec.chunks_mut(&mut out, nx, |s, row| {
+            let j = s / nx;
+            for (i, v) in row.iter_mut().enumerate() {
+                if !zr[s + i].is_finite() {
+                    continue;
+                }
+                let (hv, pixel) = mean_curvature(mm, zr, i, j, c, persp, jump);
+                // dz/dt = -H (our depth grows away from the camera); explicit step at 0.2 of the
+                // diffusion limit of a node, h^2 * pixel / 2 in these units.
+                let dt = 0.2 * h * h * pixel;
+                *v += -hv * dt;
+            }
+        });
+        m.depth = out;
+    }
+    let mut f = vec![0.0f32; m.depth.len()];
+    let mm = &*m;
+    exec.chunks_mut(&mut f, nx, |s, row| {
+        let j = s / nx;
+        for (i, v) in row.iter_mut().enumerate() {
+            if !mm.depth[s + i].is_finite() {
+                continue;
+            }
+            let (hv, pixel) = mean_curvature(mm, &mm.depth, i, j, c, persp, jump);
+            *v = -hv / pixel.max(1e-30);
+        }
+    });
+    f
+}
