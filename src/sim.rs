@@ -410,6 +410,24 @@ impl Simulation {
         &self.foam.set
     }
 
+    /// Adds a foam particle by hand (surface foam, full lifespan); returns its id. For hosts that
+    /// seed foam themselves, and for tests of the foam kinds.
+    pub fn add_foam(&mut self, x: impl Into<Vec3>, v: impl Into<Vec3>) -> Result<u64> {
+        let (x, v) = (vec3("foam position", x)?, vec3("foam velocity", v)?);
+        if self.foam.set.len() >= self.desc.foam.max_foam_particles as usize {
+            return Err(Error::new(
+                crate::ErrorKind::CapacityExceeded,
+                format!(
+                    "max_foam_particles = {} reached",
+                    self.desc.foam.max_foam_particles
+                ),
+            ));
+        }
+        Ok(self
+            .foam
+            .push(x, v, crate::foam::SURFACE, self.desc.foam.lifetime))
+    }
+
     /// The screen maps of the last step (None before a camera is set).
     pub fn screen_maps(&self) -> Option<&ScreenMaps> {
         self.foam.maps.as_ref()

@@ -43,8 +43,24 @@ pub fn advect(
         for (o, (x, v)) in xc.iter_mut().zip(vc.iter_mut()).enumerate() {
             match kinds[s + o] {
                 SPRAY => {
-                    *v += (g - *v * p.spray_drag) * dt;
-                    *x += *v * dt;
+                    // Exact solution of dv/dt = g - k v over the step.
+                    let k = p.spray_drag;
+                    let kdt = k * dt;
+                    let e = (-kdt).exp();
+                    // (1 - e^-kdt) / k, with its series for small k dt.
+                    let f = if kdt > 1e-4 {
+                        (1.0 - e) / k
+                    } else {
+                        dt * (1.0 - 0.5 * kdt)
+                    };
+                    let dv = *v - if k > 0.0 { g / k } else { Vec3::zeros() };
+                    if k > 0.0 {
+                        *x += g / k * dt + dv * f;
+                        *v = g / k + dv * e;
+                    } else {
+                        *x += *v * dt + g * (0.5 * dt * dt);
+                        *v += g * dt;
+                    }
                 }
                 BUBBLE => {
                     let u = vel.sample(x);
@@ -89,6 +105,7 @@ fn cohesion(exec: &Exec, f: &mut FoamSet, frame: &WaterFrame, p: &FoamParams) {
             let i = s + o;
             let xi = pr[i];
             let mut d = Vec3::zeros();
+            let mut n = 0u32;
             grid.for_each_candidate(&xi, reach, |j| {
                 let j = j as usize;
                 if j == i {
@@ -97,9 +114,18 @@ fn cohesion(exec: &Exec, f: &mut FoamSet, frame: &WaterFrame, p: &FoamParams) {
                 let r = pr[j] - xi;
                 let l = r.norm();
                 if l > 1e-12 && l < reach {
-                    d += r * (0.5 * (l - r0) / l);
+                    n += 1;
+                    // Closer than r0: push apart (half the overlap each); between r0 and 2 r0: a
+                    // weak pull, zero at both ends, so the patch holds without collapsing.
+                    let w = if l < r0 {
+                        0.5 * (l - r0)
+                    } else {
+                        0.2 * (l - r0) * (reach - l) / r0
+                    };
+                    d += r * (w / l);
                 }
             });
+            let d = if n > 0 { d / (n as f32).sqrt() } else { d };
             *y = xi + (d * p.cohesion).cap_magnitude(0.5 * r0);
         }
     });

@@ -104,6 +104,26 @@ pub struct FoamStage {
 }
 
 impl FoamStage {
+    /// Appends one particle; returns its id.
+    pub fn push(
+        &mut self,
+        x: crate::math::Vec3,
+        v: crate::math::Vec3,
+        label: u32,
+        life: f32,
+    ) -> u64 {
+        let id = self.next_id;
+        self.set.x.push(x);
+        self.set.v.push(v);
+        self.set.life.push(life);
+        self.set.kind.push(label);
+        self.set.label.push(label);
+        self.set.angular_speed.push(0.0);
+        self.set.id.push(id);
+        self.next_id += 1;
+        id
+    }
+
     /// Runs the foam for the water frame of the step just taken.
     pub fn step(
         &mut self,
@@ -125,6 +145,8 @@ impl FoamStage {
             frame.domain_min,
             frame.domain_max,
         );
+        // Kinds from the water around each particle now, then each kind moves its own way.
+        advect::classify(exec, &mut self.set, frame, &grid);
         advect::advect(exec, &mut self.set, frame, &grid, p, dt);
         tm.advect_ms = ms(t0);
 
@@ -162,21 +184,13 @@ impl FoamStage {
                     st.refused += 1;
                     continue;
                 }
-                self.set.x.push(b.x);
-                self.set.v.push(b.v);
-                self.set.life.push(p.lifetime);
-                self.set.kind.push(b.label);
-                self.set.label.push(b.label);
-                self.set.angular_speed.push(0.0);
-                self.set.id.push(self.next_id);
-                self.next_id += 1;
+                self.push(b.x, b.v, b.label, p.lifetime);
                 st.spawned += 1;
             }
             tm.spawn_ms = ms(t0);
             self.maps = Some(m);
         }
         let t0 = Instant::now();
-        advect::classify(exec, &mut self.set, frame, &grid);
         let (dissolved, thinned) =
             dissolve::dissolve(&mut self.set, camera, self.maps.as_ref(), p, seed, dt);
         st.dissolved = dissolved;
