@@ -14,8 +14,10 @@ fn main() {
         .generate()
         .expect("cbindgen could not generate the header")
         .write_to_file(format!("{out}/spume.h"));
+    // An unversioned SONAME: programs linked with -lspume then load the libspume.so shipped next to
+    // them, with no symlink to make (cargo writes only libspume.so). The ABI is versioned at run
+    // time instead (spume_abi_version, the descs' struct_size and abi_version).
     if std::env::var("CARGO_CFG_TARGET_OS").as_deref() == Ok("linux") {
-        let major = std::env::var("CARGO_PKG_VERSION_MAJOR").unwrap_or_else(|_| "0".into());
-        println!("cargo:rustc-cdylib-link-arg=-Wl,-soname,libspume.so.{major}");
+        println!("cargo:rustc-cdylib-link-arg=-Wl,-soname,libspume.so");
     }
 }

@@ -4,6 +4,8 @@
 //!
 //! `cargo bench --bench db128 [-- --steps N --workers N --cells-per-metre N]`
 
+use spume::math::camera::{look_at, Camera};
+use spume::math::Vec3;
 use spume::{SimDesc, Simulation};
 use std::time::Instant;
 
@@ -45,6 +47,7 @@ fn arg(name: &str, default: f64) -> f64 {
 
 fn main() -> Result<(), spume::Error> {
     let steps = arg("--steps", 60.0) as usize;
+    let foam = arg("--foam", 1.0) != 0.0;
     let workers = arg("--workers", 2.0) as u32;
     let res = arg("--cells-per-metre", 64.0) as f32;
     let mut sim = Simulation::new(SimDesc {
@@ -54,6 +57,19 @@ fn main() -> Result<(), spume::Error> {
         worker_count: workers,
         ..Default::default()
     })?;
+    if foam {
+        // An 800 x 600 camera in front of the tank, seeing all of it.
+        let cam = look_at(
+            Vec3::new(1.0, 1.1, 3.4),
+            Vec3::new(1.0, 0.3, 0.5),
+            Vec3::y(),
+            0.8,
+            0.1,
+            20.0,
+            [800, 600],
+        )?;
+        sim.set_camera(Camera::new(cam)?);
+    }
     let t = Instant::now();
     let n = sim.add_fluid_box([0.0, 0.0, 0.0], [0.5, 0.75, 1.0], [0.0; 3])?;
     println!(
@@ -75,41 +91,38 @@ fn main() -> Result<(), spume::Error> {
     let wall = median(timed.iter().map(|(t, _)| *t).collect());
     let last = rows.last().map(|r| r.1).unwrap_or_default();
     println!("median s/step          {wall:.4}");
+    type Stage = (&'static str, fn(&spume::StepStats) -> f32);
+    let stages: [Stage; 14] = [
+        ("water step", |s| s.water.timings.total_ms),
+        ("  sort", |s| s.water.timings.sort_ms),
+        ("  transfer (P2G)", |s| s.water.timings.p2g_ms),
+        ("  pressure", |s| s.water.timings.pressure_ms),
+        ("  extrapolation", |s| s.water.timings.extrapolate_ms),
+        ("  advection (G2P+RK2)", |s| s.water.timings.advect_ms),
+        ("  solids", |s| s.water.timings.solids_ms),
+        ("  sources/reseed/sep.", |s| s.water.timings.sources_ms),
+        ("foam: maps (Eq. 1-5)", |s| s.foam.timings.maps_ms),
+        ("foam: curvature (Eq. 9)", |s| s.foam.timings.curvature_ms),
+        ("foam: candidates", |s| s.foam.timings.candidates_ms),
+        ("foam: spawn", |s| s.foam.timings.spawn_ms),
+        ("foam: advection", |s| s.foam.timings.advect_ms),
+        ("foam: dissolution", |s| s.foam.timings.dissolve_ms),
+    ];
+    for (name, f) in stages {
+        println!("{name:<24}{:.4}", med(&|s| f(s) as f64 / 1e3));
+    }
     println!(
-        "  sort                 {:.4}",
-        med(&|s| s.water.timings.sort_ms as f64 / 1e3)
-    );
-    println!(
-        "  transfer (P2G)       {:.4}",
-        med(&|s| s.water.timings.p2g_ms as f64 / 1e3)
-    );
-    println!(
-        "  pressure             {:.4}",
-        med(&|s| s.water.timings.pressure_ms as f64 / 1e3)
-    );
-    println!(
-        "  extrapolation        {:.4}",
-        med(&|s| s.water.timings.extrapolate_ms as f64 / 1e3)
-    );
-    println!(
-        "  advection (G2P+RK2)  {:.4}",
-        med(&|s| s.water.timings.advect_ms as f64 / 1e3)
-    );
-    println!(
-        "  solids               {:.4}",
-        med(&|s| s.water.timings.solids_ms as f64 / 1e3)
-    );
-    println!(
-        "  sources/reseed/sep.  {:.4}",
-        med(&|s| s.water.timings.sources_ms as f64 / 1e3)
-    );
-    println!(
-        "pressure iterations    median {:.0}",
+        "pressure iterations     median {:.0}",
         med(&|s| s.water.pressure_iterations as f64)
     );
     println!(
-        "substeps               median {:.0}",
+        "substeps                median {:.0}",
         med(&|s| s.water.substeps as f64)
+    );
+    println!(
+        "foam particles at end   {} (camera {})",
+        last.foam.count,
+        if foam { "800 x 600" } else { "off" }
     );
     println!("particles at the end   {}", last.water.particles);
     println!("peak RSS               {:.0} MB", peak_rss_mb());

@@ -140,30 +140,6 @@
 #define SPUME_SCREEN_MAP_CANDIDATES 3
 
 /**
- * Foam kinds as the C ABI numbers them.
- */
-#define SPRAY 0
-
-#define WAVE 1
-
-#define SURFACE 2
-
-#define BUBBLE 3
-
-/**
- * Water density (kg/m^3) and surface tension of water against air (N/m) for the Weber number.
- */
-#define RHO 1000.0
-
-#define SIGMA 0.0728
-
-/**
- * gamma is compared with D / ACCEL_UNIT: the paper's gamma = 1e-4 then means 0.5 g (4.9 m/s^2),
- * which still water never reaches and falling, impacting or breaking water always does.
- */
-#define ACCEL_UNIT (5000.0 * 9.81)
-
-/**
  * A simulation handle (opaque). One thread at a time; separate handles are independent.
  */
 typedef struct SpumeSim SpumeSim;
@@ -571,6 +547,33 @@ typedef struct SpumeWaterBuffer {
 } SpumeWaterBuffer;
 
 /**
+ * What a simulation is, after create: the grid the desc gave (the domain rounded up to whole
+ * cells) and the size of a water particle. Set struct_size = sizeof(SpumeSimInfo) first.
+ */
+typedef struct SpumeSimInfo {
+  size_t struct_size;
+  /**
+   * Cells along x, y, z.
+   */
+  uint32_t resolution[3];
+  float domain_min[3];
+  /**
+   * Upper corner after rounding up to whole cells (m).
+   */
+  float domain_max[3];
+  float cell_size;
+  /**
+   * Radius (m) and mass (kg) of one water particle.
+   */
+  float particle_radius;
+  float particle_mass;
+  /**
+   * Worker threads in use (1 = the caller's thread only).
+   */
+  uint32_t worker_count;
+} SpumeSimInfo;
+
+/**
  * What the last step did. Set struct_size = sizeof(SpumeStats) (SPUME_STATS_INIT) before
  * spume_sim_get_stats.
  */
@@ -963,6 +966,11 @@ SpumeStatus spume_sim_get_screen_map(const struct SpumeSim *sim,
 SpumeStatus spume_sim_get_water_buffer(const struct SpumeSim *sim, struct SpumeWaterBuffer *out);
 
 /**
+ * Fills out with what the simulation is (see SpumeSimInfo). out->struct_size must be set.
+ */
+SpumeStatus spume_sim_get_info(const struct SpumeSim *sim, struct SpumeSimInfo *out);
+
+/**
  * Statistics of the last step. out->struct_size must be set (SPUME_STATS_INIT).
  */
 SpumeStatus spume_sim_get_stats(const struct SpumeSim *sim, struct SpumeStats *out);
@@ -981,6 +989,8 @@ SpumeStatus spume_sim_get_stats(const struct SpumeSim *sim, struct SpumeStats *o
 #define SPUME_FORCE_FIELD_DESC_INIT(f) spume_force_field_desc_init((f), SPUME_ABI_VERSION, sizeof(*(f)))
 /** Prepares a SpumeStats for spume_sim_get_stats. */
 #define SPUME_STATS_INIT(s) ((s)->struct_size = sizeof(*(s)))
+/** Prepares a SpumeSimInfo for spume_sim_get_info. */
+#define SPUME_SIM_INFO_INIT(s) ((s)->struct_size = sizeof(*(s)))
 
 /* SpumeFoamParticle is 48 bytes on every platform (a C99 static assertion). */
 typedef char spume_static_assert_foam_particle_size[(sizeof(SpumeFoamParticle) == 48) ? 1 : -1];

@@ -24,6 +24,26 @@ fn committed_header_matches_the_generated_one() {
     );
 }
 
+#[test]
+fn every_name_in_the_header_is_prefixed() {
+    for line in GENERATED.lines() {
+        if let Some(rest) = line.strip_prefix("#define ") {
+            let name = rest.split([' ', '(']).next().unwrap_or("");
+            assert!(
+                name.starts_with("SPUME_"),
+                "unprefixed macro in spume.h: {name}"
+            );
+        }
+        if line.starts_with("typedef ") {
+            // The name a typedef declares is the last Spume* / spume_* word on the line.
+            assert!(
+                line.contains(" Spume") || line.contains("(*Spume") || line.contains(" spume_"),
+                "unprefixed type in spume.h: {line}"
+            );
+        }
+    }
+}
+
 fn compiles(compiler: &str, args: &[&str]) {
     let dir = std::env::temp_dir().join(format!("spume-header-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();

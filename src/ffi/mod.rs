@@ -1562,7 +1562,7 @@ pub unsafe extern "C" fn spume_sim_get_screen_map(
                 format!("data holds {capacity} floats, the map needs {need}"),
             ));
         }
-        if data.is_null() {
+        if data.is_null() && need > 0 {
             return Err(fail(SPUME_ERR_NULL_ARGUMENT, "data is NULL"));
         }
         let v = m.view(k);
@@ -1601,6 +1601,50 @@ pub unsafe extern "C" fn spume_sim_get_water_buffer(
                 w.ids.as_ptr()
             },
             generation: s.generation,
+        };
+        Ok(())
+    });
+    finish(sim, r)
+}
+
+/// What a simulation is, after create: the grid the desc gave (the domain rounded up to whole
+/// cells) and the size of a water particle. Set struct_size = sizeof(SpumeSimInfo) first.
+#[repr(C)]
+#[derive(Clone, Copy, Default)]
+pub struct SpumeSimInfo {
+    pub struct_size: usize,
+    /// Cells along x, y, z.
+    pub resolution: [u32; 3],
+    pub domain_min: [f32; 3],
+    /// Upper corner after rounding up to whole cells (m).
+    pub domain_max: [f32; 3],
+    pub cell_size: f32,
+    /// Radius (m) and mass (kg) of one water particle.
+    pub particle_radius: f32,
+    pub particle_mass: f32,
+    /// Worker threads in use (1 = the caller's thread only).
+    pub worker_count: u32,
+}
+
+/// Fills out with what the simulation is (see SpumeSimInfo). out->struct_size must be set.
+#[no_mangle]
+pub unsafe extern "C" fn spume_sim_get_info(
+    sim: *const SpumeSim,
+    out: *mut SpumeSimInfo,
+) -> SpumeStatus {
+    let r = with_sim(sim, |s| {
+        let size = read_versioned(out as *const SpumeSimInfo, "info")?.struct_size;
+        let w = s.sim.water();
+        let o = req_mut(out, "out")?;
+        *o = SpumeSimInfo {
+            struct_size: size,
+            resolution: s.sim.resolution().map(|v| v as u32),
+            domain_min: s.sim.desc().domain_min,
+            domain_max: s.sim.domain_max(),
+            cell_size: w.cell_size,
+            particle_radius: w.particle_radius,
+            particle_mass: w.particle_mass,
+            worker_count: s.sim.worker_count() as u32,
         };
         Ok(())
     });

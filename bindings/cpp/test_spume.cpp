@@ -1,0 +1,260 @@
+// Test of bindings/cpp/spume.hpp: a small dam break with every scene call, the camera, and bad
+// input that must throw spume::Error with the right status and leave the simulation stepping.
+// Exits 0 on success; otherwise prints what failed and exits 1.
+//
+//   c++ -std=c++17 -Wall -Wextra -Werror -pedantic -I include -I bindings/cpp
+//       bindings/cpp/test_spume.cpp target/debug/libspume.so -Wl,-rpath,DIR
+// where DIR holds libspume.so.0 (the library's SONAME; cargo only writes libspume.so).
+// tests/bindings.rs does exactly this.
+#include "spume.hpp"
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <string>
+#include <type_traits>
+#include <vector>
+
+namespace {
+
+int failures = 0;
+
+void expect(bool ok, const std::string& what) {
+    if (!ok) {
+        std::fprintf(stderr, "FAIL: %s\n", what.c_str());
+        ++failures;
+    }
+}
+
+// Runs f, which must throw spume::Error with the given status and a non-empty message.
+template <class F>
+void expect_error(SpumeStatus want, const std::string& what, F&& f) {
+    try {
+        f();
+        expect(false, what + ": no spume::Error thrown");
+    } catch (const spume::Error& e) {
+        expect(e.status() == want, what + ": status " + e.status_name() + ", wanted " +
+                                       spume::status_name(want));
+        expect(!e.message().empty(), what + ": empty message");
+        expect(std::string(e.what()).find(e.message()) != std::string::npos,
+               what + ": what() does not hold the message");
+        std::printf("  ok, threw %s: %s\n", e.status_name(), e.message().c_str());
+    }
+}
+
+bool near(float a, float b, float tol) { return std::fabs(a - b) <= tol; }
+
+std::string vec_str(const spume::Vec3& v) {
+    return "(" + std::to_string(v[0]) + ", " + std::to_string(v[1]) + ", " + std::to_string(v[2]) +
+           ")";
+}
+
+void run() {
+    static_assert(!std::is_copy_constructible<spume::Simulation>::value, "move-only");
+    static_assert(std::is_nothrow_move_constructible<spume::Simulation>::value, "movable");
+    static_assert(std::is_base_of<std::runtime_error, spume::Error>::value, "Error type");
+
+    std::printf("spume %s, ABI %u\n", spume::version(), spume::abi_version());
+    expect(spume::abi_version() == SPUME_ABI_VERSION, "library ABI version matches the header");
+
+    // A bad description throws from the constructor, with the thread's message.
+    expect_error(SPUME_ERR_INVALID_ARGUMENT, "negative cell size", [] {
+        spume::SimDesc bad;
+        bad.cell_size(-1.0f);
+        spume::Simulation s(bad);
+    });
+
+    spume::SimDesc desc;
+    desc.domain({0, 0, 0}, {0.5f, 0.5f, 0.5f}).cell_size(1.0f / 32.0f).worker_count(2).seed(7);
+    expect(desc->max_dt > 0.0f && desc->particles_per_cell == 8, "SimDesc has the defaults");
+
+    std::vector<std::string> log;
+    spume::Simulation sim(desc, [&log](std::uint32_t level, const char* msg) {
+        log.push_back(std::to_string(level) + " " + msg);
+    });
+    expect(static_cast<bool>(sim), "simulation created");
+
+    // Dam break: a column in the corner.
+    sim.add_fluid_box({0, 0, 0}, {0.2f, 0.3f, 0.5f});
+    const std::size_t seeded = sim.water().count();
+    // 0.2 x 0.3 x 0.5 m at 8 particles per (1/32 m)^3 cell: about 7864.
+    expect(seeded > 6000 && seeded < 9000, "dam break seeded " + std::to_string(seeded));
+
+    // Every scene call once.
+    const SpumeSolidId sphere = sim.add_solid_sphere({0.35f, 0.1f, 0.25f}, 0.05f);
+    // A transform is where the solid is at the end of the next step: move it a little (0.3 m/s).
+    const SpumeSolidId box = sim.add_solid_box({0.40f, 0.0f, 0.15f}, {0.44f, 0.08f, 0.35f});
+    sim.set_solid_transform(box, spume::translation({0.0f, 0.0f, 0.005f}));
+    // A tetrahedron, outward-facing triangles.
+    const std::vector<spume::Vec3> verts = {
+        {0.30f, 0.30f, 0.10f}, {0.40f, 0.30f, 0.10f}, {0.30f, 0.40f, 0.10f}, {0.30f, 0.30f, 0.20f}};
+    const std::vector<std::uint32_t> tris = {0, 2, 1, 0, 1, 3, 0, 3, 2, 1, 2, 3};
+    const SpumeSolidId mesh = sim.add_solid_mesh(verts, tris);
+    expect(sphere != 0 && box != 0 && mesh != 0 && sphere != box && box != mesh, "solid ids");
+    sim.remove_solid(mesh);
+
+    spume::EmitterDesc em;
+    em.sphere(0.03f).velocity({0, -0.5f, 0}).rate(0.002f).transform(spume::translation({0.1f, 0.4f, 0.25f}));
+    const SpumeEmitterId emitter = sim.add_emitter(em);
+    sim.set_emitter_transform(emitter, spume::translation({0.12f, 0.4f, 0.25f}));
+    sim.set_emitter_enabled(emitter, false);
+    sim.set_emitter_enabled(emitter, true);
+
+    const SpumeKillRegionId kill = sim.add_kill_box({0.45f, 0.45f, 0.45f}, {0.5f, 0.5f, 0.5f});
+    spume::ForceFieldDesc ff;
+    ff.vortex({0.25f, 0.0f, 0.25f}, {0, 1, 0}, 0.2f, 0.5f).ramp(0.0f, 0.1f);
+    const SpumeForceFieldId field = sim.add_force_field(ff);
+    ff.attractor({0.25f, 0.25f, 0.25f}, 0.1f, 0.1f);
+    sim.set_force_field(field, ff);
+    sim.set_gravity({0.0f, -9.81f, 0.0f});
+
+    // Camera: look at the domain centre from +z.
+    const spume::Vec3 centre = {0.25f, 0.25f, 0.25f};
+    const spume::Camera cam =
+        spume::Camera::look_at({0.25f, 0.25f, 1.5f}, centre, {0, 1, 0}, 1.0f, 0.1f, 10.0f, 640, 480);
+    const spume::Vec3 px = cam.project(centre);
+    expect(near(px[0], 320.0f, 0.01f) && near(px[1], 240.0f, 0.01f) && near(px[2], 1.25f, 1e-4f),
+           "centre projects to the viewport centre at 1.25 m: " + vec_str(px));
+    const spume::Vec3 corner = {0.5f, 0.5f, 0.5f};
+    const spume::Vec3 back = cam.unproject(cam.project(corner));
+    expect(near(back[0], corner[0], 1e-4f) && near(back[1], corner[1], 1e-4f) &&
+               near(back[2], corner[2], 1e-4f),
+           "unproject(project(p)) == p: " + vec_str(back));
+    expect(cam.project({0.5f, 0.4f, 0.5f})[1] < px[1], "higher points are nearer the top row");
+    expect_error(SPUME_ERR_INVALID_ARGUMENT, "project a point behind the camera",
+                 [&] { cam.project({0.25f, 0.25f, 3.0f}); });
+    sim.set_camera(cam);
+
+    // 20 steps.
+    std::uint64_t gen = sim.water().generation();
+    for (int i = 0; i < 20; ++i) {
+        sim.step(1.0f / 60.0f);
+        const spume::WaterView w = sim.water();
+        expect(w.generation() != gen, "generation changes at step " + std::to_string(i));
+        gen = w.generation();
+    }
+    sim.remove_emitter(emitter);
+    sim.remove_kill_region(kill);
+    sim.remove_force_field(field);
+    sim.remove_solid(sphere);
+
+    const SpumeStats st = sim.stats();
+    const spume::WaterView w = sim.water();
+    std::printf("after 20 steps: %zu particles, t = %.4f s, %u substeps, %u PCG iterations, "
+                "residual %.1e, max speed %.3f m/s, %.2f ms\n",
+                w.count(), st.time, st.substeps, st.pressure_iterations, st.pressure_residual,
+                st.max_speed, st.ms_total);
+    expect(st.struct_size == sizeof(SpumeStats), "stats.struct_size");
+    expect(st.step == 20, "stats.step == 20, got " + std::to_string(st.step));
+    expect(std::fabs(st.time - 20.0 / 60.0) < 1e-4, "stats.time == 20/60 s");
+    expect(st.water_count == w.count(), "stats.water_count == water().count()");
+    expect(w.count() > seeded / 2 && w.count() < 2 * seeded, "water count stays plausible");
+    expect(st.substeps >= 1 && st.pressure_converged == 1, "substeps and pressure convergence");
+    expect(st.max_speed > 0.1f && st.max_speed < 10.0f, "the column is falling");
+    expect(w.positions() != nullptr && w.velocities() != nullptr && w.ids() != nullptr,
+           "water pointers");
+    bool inside = true;
+    for (std::size_t i = 0; i < w.count(); ++i) {
+        for (std::size_t a = 0; a < 3; ++a) {
+            const float x = w.positions()[3 * i + a];
+            inside = inside && std::isfinite(x) && x >= -1e-4f && x <= 0.5f + 1e-4f;
+        }
+    }
+    expect(inside, "every particle inside the domain");
+    expect(w.position(0)[0] == w.positions()[0] && w.id(0) == w.ids()[0], "element accessors");
+    try {
+        (void)w.position(w.count());
+        expect(false, "position(count) should throw std::out_of_range");
+    } catch (const std::out_of_range&) {
+    }
+
+    const spume::FoamView foam = sim.foam();
+    expect(foam.generation() == w.generation(), "foam and water generation agree");
+    expect(st.foam_count == foam.count(), "stats.foam_count == foam().count()");
+    const std::vector<SpumeFoamParticle> copied = sim.copy_foam();
+    expect(copied.size() == foam.count(), "copy_foam size == foam().count()");
+    bool same = true;
+    for (std::size_t i = 0; i < copied.size() && i < foam.count(); ++i) {
+        same = same && copied[i].id == foam.ids()[i] && copied[i].kind == foam.kinds()[i] &&
+               copied[i].position[0] == foam.positions()[3 * i] &&
+               copied[i].lifetime == foam.lifetimes()[i];
+    }
+    expect(same, "copy_foam holds the foam view's particles");
+    std::printf("foam: %zu particles\n", foam.count());
+
+    const spume::ScreenMap depth = sim.screen_map(SPUME_SCREEN_MAP_DEPTH);
+    std::size_t seen_water = 0;
+    for (float d : depth.data) seen_water += std::isfinite(d) ? 1 : 0;
+    std::printf("depth map: %u x %u nodes at %.1f px, %zu see water\n", depth.info.width,
+                depth.info.height, depth.info.spacing, seen_water);
+    expect(depth.info.width > 0 && depth.info.height > 0 &&
+               depth.data.size() == std::size_t(depth.info.width) * depth.info.height,
+           "depth map size");
+    expect(seen_water > 0 && seen_water < depth.data.size(), "the depth map sees water and air");
+    expect_error(SPUME_ERR_INVALID_ARGUMENT, "unknown screen map kind",
+                 [&] { sim.screen_map(99); });
+
+    // Bad input: the right status, nothing changed, and the simulation keeps stepping.
+    const std::size_t before = w.count();
+    expect_error(SPUME_ERR_INVALID_ARGUMENT, "step(-1)", [&] { sim.step(-1.0f); });
+    expect_error(SPUME_ERR_INVALID_ARGUMENT, "step(NaN)", [&] { sim.step(std::nanf("")); });
+    expect(sim.stats().step == 20, "a rejected step does not step");
+    expect_error(SPUME_ERR_INVALID_ARGUMENT, "inverted fluid box",
+                 [&] { sim.add_fluid_box({0.3f, 0.3f, 0.3f}, {0.1f, 0.1f, 0.1f}); });
+    expect_error(SPUME_ERR_INVALID_ARGUMENT, "inverted solid box",
+                 [&] { sim.add_solid_box({0.3f, 0.3f, 0.3f}, {0.1f, 0.1f, 0.1f}); });
+    expect(sim.water().count() == before, "a rejected fluid box adds nothing");
+    expect(sim.water().generation() == gen, "rejected calls leave the generation alone");
+    expect_error(SPUME_ERR_NOT_FOUND, "unknown solid id", [&] { sim.remove_solid(9999); });
+    expect_error(SPUME_ERR_NOT_FOUND, "transform of an unknown solid",
+                 [&] { sim.set_solid_transform(9999, spume::identity()); });
+    expect_error(SPUME_ERR_NOT_FOUND, "unknown emitter id", [&] { sim.remove_emitter(emitter); });
+    {
+        spume::Mat4 scaled = spume::identity();
+        scaled[0] = 2.0f;
+        expect_error(SPUME_ERR_INVALID_ARGUMENT, "scaled solid transform",
+                     [&] { sim.set_solid_transform(box, scaled); });
+        expect_error(SPUME_ERR_INVALID_ARGUMENT, "unknown matrix layout",
+                     [&] { sim.set_solid_transform(box, spume::identity(), 7); });
+    }
+    expect(sim.last_error().find("layout") != std::string::npos, "last_error() is the last message");
+    bool logged_error = false;
+    for (const std::string& line : log) {
+        logged_error = logged_error || line.rfind(std::to_string(SPUME_LOG_ERROR) + " ", 0) == 0;
+    }
+    expect(logged_error, "errors reach the log callback");
+
+    sim.step(1.0f / 60.0f);
+    expect(sim.stats().step == 21, "the simulation steps after the errors");
+    expect(sim.water().generation() != gen, "and the generation moves on");
+
+    // Moves: the moved-from object is empty and its calls throw SPUME_ERR_NULL_ARGUMENT.
+    spume::Simulation moved(std::move(sim));
+    expect(!sim && static_cast<bool>(moved), "move leaves the source empty");
+    moved.step(1.0f / 60.0f);
+    expect(moved.stats().step == 22, "the moved-to simulation steps (and still logs)");
+    expect_error(SPUME_ERR_NULL_ARGUMENT, "step on a moved-from simulation",
+                 [&] { sim.step(1.0f / 60.0f); });
+    spume::Simulation other(desc);
+    expect_error(SPUME_ERR_NOT_FOUND, "screen map before a step with a camera",
+                 [&] { other.screen_map(SPUME_SCREEN_MAP_DEPTH); });
+    other = std::move(moved);
+    expect(other.stats().step == 22, "move assignment");
+}
+
+}  // namespace
+
+int main() {
+    try {
+        run();
+    } catch (const std::exception& e) {
+        std::fprintf(stderr, "FAIL: unexpected exception: %s\n", e.what());
+        return 1;
+    }
+    if (failures != 0) {
+        std::fprintf(stderr, "%d check(s) failed\n", failures);
+        return 1;
+    }
+    std::printf("all C++ binding checks passed\n");
+    return 0;
+}

@@ -1,0 +1,460 @@
+"""Tests of the Python bindings: run with plain `python3 bindings/python/tests/test_spume.py`."""
+
+# Needs SPUME_LIBRARY=/path/to/libspume.so (or libspume.so next to the package) and
+# PYTHONPATH=bindings/python. Optional: SPUME_INCLUDE_DIR (default: include/ of this checkout),
+# SPUME_TEST_TMPDIR (where the C size program is built; default: a temporary directory),
+# SPUME_NO_NUMPY=1 (test the list path only, even when numpy is installed).
+
+import ctypes
+import math
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+import unittest
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path.insert(0, os.path.dirname(HERE))  # bindings/python, if PYTHONPATH does not have it
+
+import spume  # noqa: E402
+
+INCLUDE_DIR = os.environ.get("SPUME_INCLUDE_DIR") or os.path.normpath(
+    os.path.join(HERE, "..", "..", "..", "include"))
+DT = 1.0 / 60.0
+NP = None
+if spume.HAVE_NUMPY:
+    import numpy as NP  # noqa: E402
+
+
+def small_sim(**kw):
+    """The test scene's simulation: a 0.5 m domain with 1/32 m cells."""
+    args = dict(domain_min=(0, 0, 0), domain_max=(0.5, 0.5, 0.5), cell_size=1.0 / 32.0,
+                worker_count=2, seed=7)
+    args.update(kw)
+    return spume.Simulation(**args)
+
+
+class Errors(unittest.TestCase):
+    """SpumeError checks shared by the tests."""
+
+    def assertSpumeError(self, status, fn, *args, **kw):
+        with self.assertRaises(spume.SpumeError) as cm:
+            fn(*args, **kw)
+        e = cm.exception
+        self.assertEqual(e.status, status, "%s: wanted %s" % (e, spume.status_name(status)))
+        self.assertEqual(e.status_name, spume.status_name(status))
+        self.assertTrue(e.message, "empty message")
+        self.assertIn(e.message, str(e))
+        return e
+
+
+class TestLibrary(unittest.TestCase):
+    def test_version_and_status_names(self):
+        self.assertEqual(spume.abi_version(), spume.ABI_VERSION)
+        self.assertTrue(spume.version())
+        self.assertEqual(spume.status_name(spume.ERR_NOT_FOUND), "SPUME_ERR_NOT_FOUND")
+        self.assertEqual(spume.status_name(12345), "SPUME_STATUS_UNKNOWN")
+        self.assertTrue(os.path.isfile(spume.LIBRARY_PATH))
+
+    def test_header_layout_matches_ctypes(self):
+        # The import-time check, once more, visibly.
+        for cname, cls in spume.STRUCTS.items():
+            size, fields = spume.header_layout(cname)
+            self.assertEqual(ctypes.sizeof(cls), size, cname)
+            self.assertEqual([(n, getattr(cls, n).offset) for n, _ in cls._fields_], fields)
+
+    def test_struct_sizes_against_a_c_compiler(self):
+        cc = os.environ.get("CC") or shutil.which("cc") or shutil.which("gcc") or \
+            shutil.which("clang")
+        if not cc:
+            print("\nSKIP struct sizes against C: no C compiler (cc, gcc, clang) on PATH",
+                  file=sys.stderr)
+            self.skipTest("no C compiler (cc, gcc, clang) on PATH")
+        self.assertTrue(os.path.isfile(os.path.join(INCLUDE_DIR, "spume.h")),
+                        "spume.h not in %s (set SPUME_INCLUDE_DIR)" % INCLUDE_DIR)
+        consts = sorted(k for k, v in vars(spume).items()
+                        if k.isupper() and isinstance(v, int) and not isinstance(v, bool)
+                        and k not in ("HAVE_NUMPY",))
+        lines = ["#include <stdio.h>", "#include <stddef.h>", '#include "spume.h"',
+                 "int main(void) {"]
+        for cname, cls in spume.STRUCTS.items():
+            lines.append('  printf("S %s %%zu\\n", sizeof(%s));' % (cname, cname))
+            for field, _ in cls._fields_:
+                lines.append('  printf("F %s.%s %%zu\\n", offsetof(%s, %s));'
+                             % (cname, field, cname, field))
+        for k in consts:
+            lines.append('  printf("C %s %%lld\\n", (long long)SPUME_%s);' % (k, k))
+        lines += ["  return 0;", "}", ""]
+        base = os.environ.get("SPUME_TEST_TMPDIR")
+        if base:
+            os.makedirs(base, exist_ok=True)
+        tmp = tempfile.mkdtemp(prefix="spume-sizes-", dir=base)
+        try:
+            src = os.path.join(tmp, "sizes.c")
+            exe = os.path.join(tmp, "sizes")
+            with open(src, "w") as f:
+                f.write("\n".join(lines))
+            r = subprocess.run([cc, "-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic",
+                                "-I", INCLUDE_DIR, src, "-o", exe],
+                               capture_output=True, text=True)
+            self.assertEqual(r.returncode, 0, "%s failed:\n%s" % (cc, r.stderr))
+            r = subprocess.run([exe], capture_output=True, text=True, check=True)
+        finally:
+            shutil.rmtree(tmp, ignore_errors=True)
+        seen = 0
+        for line in r.stdout.splitlines():
+            kind, name, value = line.split()
+            value = int(value)
+            if kind == "S":
+                self.assertEqual(ctypes.sizeof(spume.STRUCTS[name]), value, "sizeof " + name)
+                self.assertEqual(spume.header_layout(name)[0], value, "computed sizeof " + name)
+            elif kind == "F":
+                s, field = name.split(".")
+                self.assertEqual(getattr(spume.STRUCTS[s], field).offset, value,
+                                 "offsetof " + name)
+            else:
+                self.assertEqual(getattr(spume, name), value, "SPUME_" + name)
+            seen += 1
+        self.assertGreater(seen, 100)
+
+
+class TestDesc(Errors):
+    def test_defaults_and_overrides(self):
+        with small_sim(max_dt=0.05, transfer="apic", reseed=False) as sim:
+            d = sim.desc
+            self.assertEqual(tuple(d.domain_max), (0.5, 0.5, 0.5))
+            self.assertAlmostEqual(d.cell_size, 1 / 32)
+            self.assertAlmostEqual(d.max_dt, 0.05)
+            self.assertEqual(d.transfer, spume.TRANSFER_APIC)
+            self.assertEqual(d.reseed, 0)
+            self.assertEqual(d.particles_per_cell, 8)  # a default kept
+            self.assertEqual(d.struct_size, ctypes.sizeof(spume.SimDesc))
+
+    def test_unknown_or_bad_keywords(self):
+        with self.assertRaises(TypeError):
+            spume.Simulation(not_a_field=1)
+        with self.assertRaises(TypeError):
+            spume.Simulation(struct_size=8)
+        with self.assertRaises(TypeError):
+            spume.Simulation(log_callback=None)
+        with self.assertRaises(TypeError):
+            spume.Simulation(cell_size="0.1")
+        with self.assertRaises(TypeError):
+            spume.Simulation(worker_count=1.5)
+        with self.assertRaises(ValueError):
+            spume.Simulation(worker_count=-1)
+        with self.assertRaises(ValueError):
+            spume.Simulation(domain_max=(1, 1))
+        with self.assertRaises(TypeError):
+            spume.Simulation(log="not callable")
+
+    def test_bad_values_are_spume_errors(self):
+        e = self.assertSpumeError(spume.ERR_INVALID_ARGUMENT, spume.Simulation, cell_size=-1.0)
+        self.assertIn("cell_size", e.message)
+        self.assertSpumeError(spume.ERR_INVALID_ARGUMENT, small_sim,
+                              domain_min=(1, 1, 1), domain_max=(0, 0, 0))
+
+
+class TestCamera(Errors):
+    def test_look_at_project_unproject(self):
+        centre = (0.25, 0.25, 0.25)
+        cam = spume.Camera.look_at((0.25, 0.25, 1.5), centre, (0, 1, 0), 1.0, 0.1, 10.0,
+                                   640, 480)
+        self.assertEqual(cam.viewport, (640, 480))
+        x, y, d = cam.project(centre)
+        self.assertAlmostEqual(x, 320.0, delta=0.01)
+        self.assertAlmostEqual(y, 240.0, delta=0.01)
+        self.assertAlmostEqual(d, 1.25, delta=1e-4)
+        corner = (0.5, 0.5, 0.5)
+        for a, b in zip(cam.unproject(cam.project(corner)), corner):
+            self.assertAlmostEqual(a, b, delta=1e-4)
+        self.assertLess(cam.project((0.5, 0.4, 0.5))[1], y, "higher points nearer the top row")
+        self.assertSpumeError(spume.ERR_INVALID_ARGUMENT, cam.project, (0.25, 0.25, 3.0))
+
+    def test_defaults_and_fields(self):
+        cam = spume.Camera()
+        self.assertEqual(cam.viewport, (800, 600))
+        x, y, d = cam.project((0, 0, -2))
+        self.assertAlmostEqual(x, 400.0, delta=0.01)
+        self.assertAlmostEqual(y, 300.0, delta=0.01)
+        self.assertAlmostEqual(d, 2.0, delta=1e-5)
+        with self.assertRaises(TypeError):
+            spume.Camera(bogus=1)
+        # A 4x4 given as rows is sent transposed; the same camera either way.
+        v = cam.view
+        rows = [[v[c * 4 + r] for c in range(4)] for r in range(4)]
+        p = cam.projection
+        prow = [[p[c * 4 + r] for c in range(4)] for r in range(4)]
+        cam2 = spume.Camera(view=rows, projection=prow)
+        self.assertEqual(cam2.desc.matrix_layout, spume.MATRIX_LAYOUT_TRANSPOSED)
+        for a, b in zip(cam2.project((0.1, 0.2, -3)), cam.project((0.1, 0.2, -3))):
+            self.assertAlmostEqual(a, b, delta=1e-3)
+        bad = spume.Camera(clip_depth=7)
+        with small_sim() as sim:
+            self.assertSpumeError(spume.ERR_INVALID_ARGUMENT, sim.set_camera, bad)
+
+
+class TestDamBreak(Errors):
+    """The same scene and checks as bindings/cpp/test_spume.cpp."""
+
+    def test_dam_break(self):
+        log = []
+        sim = small_sim(log=lambda level, msg: log.append((level, msg)))
+        with sim:
+            sim.add_fluid_box((0, 0, 0), (0.2, 0.3, 0.5))
+            seeded = sim.water().count
+            self.assertTrue(6000 < seeded < 9000, "dam break seeded %d" % seeded)
+
+            sphere = sim.add_solid_sphere((0.35, 0.1, 0.25), 0.05)
+            box = sim.add_solid_box((0.40, 0.0, 0.15), (0.44, 0.08, 0.35))
+            # Where the box is at the end of the next step: a small move (0.3 m/s).
+            sim.set_solid_transform(box, [1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0.005, 1])
+            verts = [(0.30, 0.30, 0.10), (0.40, 0.30, 0.10), (0.30, 0.40, 0.10),
+                     (0.30, 0.30, 0.20)]
+            tris = [(0, 2, 1), (0, 1, 3), (0, 3, 2), (1, 2, 3)]
+            mesh = sim.add_solid_mesh(verts, tris)
+            self.assertEqual(len({sphere, box, mesh}), 3)
+            self.assertNotIn(0, (sphere, box, mesh))
+            sim.remove_solid(mesh)
+
+            def at(x, y, z):
+                return [[1, 0, 0, x], [0, 1, 0, y], [0, 0, 1, z], [0, 0, 0, 1]]
+
+            emitter = sim.add_emitter(shape="sphere", radius=0.03, velocity=(0, -0.5, 0),
+                                      rate=0.002, transform=at(0.1, 0.4, 0.25))
+            sim.set_emitter_transform(emitter, at(0.12, 0.4, 0.25))
+            sim.set_emitter_enabled(emitter, False)
+            sim.set_emitter_enabled(emitter, True)
+            kill = sim.add_kill_box((0.45, 0.45, 0.45), (0.5, 0.5, 0.5))
+            field = sim.add_force_field(kind="vortex", center=(0.25, 0, 0.25), axis=(0, 1, 0),
+                                        radius=0.2, swirl=0.5, ramp_duration=0.1)
+            sim.set_force_field(field, kind="attractor", center=(0.25, 0.25, 0.25),
+                                strength=0.1, radius=0.1)
+            sim.set_gravity((0, -9.81, 0))
+            sim.set_camera(spume.Camera.look_at((0.25, 0.25, 1.5), (0.25, 0.25, 0.25),
+                                                width=640, height=480))
+
+            gen = sim.water().generation
+            for i in range(20):
+                sim.step(DT)
+                w = sim.water()
+                self.assertNotEqual(w.generation, gen, "generation changes at step %d" % i)
+                gen = w.generation
+            sim.remove_emitter(emitter)
+            sim.remove_kill_region(kill)
+            sim.remove_force_field(field)
+            sim.remove_solid(sphere)
+
+            st = sim.stats()
+            w = sim.water()
+            print("\nafter 20 steps: %d particles, t = %.4f s, %d substeps, %d PCG iterations, "
+                  "max speed %.3f m/s" % (w.count, st.time, st.substeps,
+                                          st.pressure_iterations, st.max_speed))
+            self.assertEqual(st.struct_size, ctypes.sizeof(spume.Stats))
+            self.assertEqual(st.step, 20)
+            self.assertAlmostEqual(st.time, 20 * DT, delta=1e-4)
+            self.assertEqual(st.water_count, w.count)
+            self.assertTrue(seeded / 2 < w.count < 2 * seeded)
+            self.assertGreaterEqual(st.substeps, 1)
+            self.assertEqual(st.pressure_converged, 1)
+            self.assertTrue(0.1 < st.max_speed < 10.0, "the column is falling")
+            self.assertEqual(st.as_dict()["step"], 20)
+            pos = w.positions
+            self.assertEqual(len(pos), w.count)
+            flat = [x for p in pos for x in p] if not w.is_numpy else pos.reshape(-1).tolist()
+            self.assertTrue(all(math.isfinite(x) and -1e-4 <= x <= 0.5 + 1e-4 for x in flat),
+                            "every particle inside the domain")
+            self.assertEqual(len(w.ids), w.count)
+            self.assertEqual(len(set(int(i) for i in w.ids)), w.count, "ids are unique")
+
+            foam = sim.foam()
+            self.assertEqual(foam.generation, w.generation)
+            self.assertEqual(st.foam_count, foam.count)
+            copied = sim.copy_foam()
+            self.assertEqual(len(copied), foam.count)
+            self.assertEqual([int(i) for i in copied["id"]] if foam.is_numpy else
+                             [r.id for r in copied], [int(i) for i in foam.ids])
+            print("foam: %d particles" % foam.count)
+
+            info, depth = sim.screen_map("depth")
+            self.assertGreater(info.width, 0)
+            self.assertEqual(len(depth), info.height)
+            self.assertEqual(len(depth[0]), info.width)
+            flat = [float(x) for row in depth for x in row]
+            seen = sum(1 for x in flat if math.isfinite(x))
+            print("depth map: %d x %d nodes at %.1f px, %d see water"
+                  % (info.width, info.height, info.spacing, seen))
+            self.assertTrue(0 < seen < len(flat), "the depth map sees water and air")
+            self.assertSpumeError(spume.ERR_INVALID_ARGUMENT, sim.screen_map, 99)
+            with self.assertRaises(ValueError):
+                sim.screen_map("nope")
+
+            # Bad input: the right status, nothing changed, and the simulation keeps stepping.
+            before = w.count
+            self.assertSpumeError(spume.ERR_INVALID_ARGUMENT, sim.step, -1.0)
+            self.assertSpumeError(spume.ERR_INVALID_ARGUMENT, sim.step, float("nan"))
+            self.assertEqual(sim.stats().step, 20, "a rejected step does not step")
+            self.assertSpumeError(spume.ERR_INVALID_ARGUMENT, sim.add_fluid_box,
+                                  (0.3, 0.3, 0.3), (0.1, 0.1, 0.1))
+            self.assertSpumeError(spume.ERR_INVALID_ARGUMENT, sim.add_solid_box,
+                                  (0.3, 0.3, 0.3), (0.1, 0.1, 0.1))
+            self.assertEqual(sim.water().count, before, "a rejected fluid box adds nothing")
+            self.assertEqual(sim.water().generation, gen, "rejected calls leave the generation")
+            self.assertSpumeError(spume.ERR_NOT_FOUND, sim.remove_solid, 9999)
+            self.assertSpumeError(spume.ERR_NOT_FOUND, sim.set_solid_transform, 9999,
+                                  at(0, 0, 0))
+            self.assertSpumeError(spume.ERR_NOT_FOUND, sim.remove_emitter, emitter)
+            scaled = at(0, 0, 0)
+            scaled[0][0] = 2.0
+            self.assertSpumeError(spume.ERR_INVALID_ARGUMENT, sim.set_solid_transform, box,
+                                  scaled)
+            self.assertSpumeError(spume.ERR_INVALID_ARGUMENT, sim.set_solid_transform, box,
+                                  at(0, 0, 0), 7)
+            self.assertIn("layout", sim.last_error())
+            self.assertIn(spume.LOG_ERROR, [lvl for lvl, _ in log], "errors reach the log")
+
+            sim.step(DT)
+            self.assertEqual(sim.stats().step, 21, "the simulation steps after the errors")
+            with small_sim() as other:
+                self.assertSpumeError(spume.ERR_NOT_FOUND, other.screen_map)
+            self.assertNotEqual(sim.water().generation, gen)
+        self.assertTrue(sim.closed)
+
+
+class TestLifetime(unittest.TestCase):
+    def test_context_manager_and_close(self):
+        with small_sim() as sim:
+            sim.add_fluid_box((0, 0, 0), (0.1, 0.1, 0.1))
+            self.assertFalse(sim.closed)
+        self.assertTrue(sim.closed)
+        with self.assertRaises(ValueError):
+            sim.step(DT)
+        with self.assertRaises(ValueError):
+            sim.water()
+        sim.close()  # twice is fine
+        other = small_sim()
+        other.close()
+        self.assertTrue(other.closed)
+
+    def test_views_go_stale(self):
+        with small_sim() as sim:
+            sim.add_fluid_box((0, 0, 0), (0.1, 0.1, 0.1))
+            view = sim.water()
+            kept = sim.water(copy=True)
+            first = kept.positions[0]
+            self.assertTrue(view.fresh)
+            sim.step(DT)
+            self.assertFalse(view.fresh)
+            with self.assertRaises(spume.StaleViewError):
+                view.positions
+            self.assertTrue(kept.fresh)
+            self.assertEqual(tuple(float(x) for x in kept.positions[0]),
+                             tuple(float(x) for x in first))
+            self.assertEqual(len(kept.positions), kept.count)
+
+
+class TestBuffers(unittest.TestCase):
+    def _scene(self):
+        sim = small_sim()
+        sim.add_fluid_box((0, 0, 0), (0.2, 0.3, 0.5))
+        sim.set_camera(spume.Camera.look_at((0.25, 0.25, 1.5), (0.25, 0.25, 0.25), width=320,
+                                            height=240))
+        for _ in range(12):
+            sim.step(DT)
+        return sim
+
+    def test_list_path(self):
+        with self._scene() as sim:
+            w = sim.water(use_numpy=False)
+            self.assertFalse(w.is_numpy)
+            self.assertIsInstance(w.positions, list)
+            self.assertEqual(len(w.positions), w.count)
+            self.assertIsInstance(w.positions[0], tuple)
+            self.assertEqual(len(w.positions[0]), 3)
+            self.assertIsInstance(w.positions[0][0], float)
+            self.assertEqual(len(w.velocities), w.count)
+            self.assertIsInstance(w.ids[0], int)
+            if w.angular_velocities is not None:  # NULL until that stage is in
+                self.assertEqual(len(w.angular_velocities), w.count)
+            foam = sim.foam(use_numpy=False)
+            for name in ("positions", "velocities", "lifetimes", "kinds", "angular_speeds",
+                         "ids"):
+                self.assertIsInstance(getattr(foam, name), list)
+                self.assertEqual(len(getattr(foam, name)), foam.count)
+            recs = sim.copy_foam(use_numpy=False)
+            self.assertEqual(len(recs), foam.count)
+            for r, p, i, k in zip(recs, foam.positions, foam.ids, foam.kinds):
+                self.assertIsInstance(r, spume.FoamRecord)
+                self.assertEqual((r.position, r.id, r.kind), (p, i, k))
+            info, rows = sim.screen_map(spume.SCREEN_MAP_CURVATURE, use_numpy=False)
+            self.assertEqual((len(rows), len(rows[0])), (info.height, info.width))
+
+    def test_numpy_views(self):
+        if NP is None:
+            why = "SPUME_NO_NUMPY is set" if os.environ.get("SPUME_NO_NUMPY") else \
+                "numpy is not importable"
+            print("\nSKIP numpy views: %s (the list path is tested)" % why, file=sys.stderr)
+            self.skipTest(why)
+        with self._scene() as sim:
+            w = sim.water()
+            self.assertTrue(w.is_numpy)
+            p = w.positions
+            self.assertIsInstance(p, NP.ndarray)
+            self.assertEqual(p.dtype, NP.float32)
+            self.assertEqual(p.shape, (w.count, 3))
+            self.assertFalse(p.flags.owndata, "a view, not a copy")
+            self.assertFalse(p.flags.writeable, "views of the library's memory are read-only")
+            buf = sim.water(use_numpy=False)
+            # The view points at the library's buffer itself.
+            self.assertEqual(p.__array_interface__["data"][0],
+                             ctypes.cast(buf._buf.positions, ctypes.c_void_p).value)
+            ids = w.ids
+            self.assertEqual(ids.dtype, NP.uint64)
+            self.assertEqual(ids.shape, (w.count,))
+            # The same data through the list path.
+            self.assertEqual([tuple(r) for r in p.tolist()], buf.positions)
+            self.assertEqual([tuple(r) for r in w.velocities.tolist()], buf.velocities)
+            self.assertEqual(ids.tolist(), buf.ids)
+            c = sim.water(copy=True)
+            self.assertTrue(c.positions.flags.writeable)
+            self.assertTrue(NP.array_equal(c.positions, p))
+            self.assertNotEqual(c.positions.__array_interface__["data"][0],
+                                p.__array_interface__["data"][0])
+            foam = sim.foam()
+            lfoam = sim.foam(use_numpy=False)
+            self.assertEqual(foam.positions.shape, (foam.count, 3))
+            self.assertEqual(foam.kinds.dtype, NP.uint32)
+            self.assertEqual(foam.ids.dtype, NP.uint64)
+            for name in ("positions", "velocities"):
+                self.assertEqual([tuple(r) for r in getattr(foam, name).tolist()],
+                                 getattr(lfoam, name))
+            for name in ("lifetimes", "kinds", "angular_speeds", "ids"):
+                self.assertEqual(getattr(foam, name).tolist(), getattr(lfoam, name))
+            cf = sim.copy_foam()
+            self.assertEqual(cf.dtype.itemsize, 48)
+            self.assertEqual(cf.dtype.names, ("position", "velocity", "lifetime", "kind",
+                                              "angular_speed", "reserved", "id"))
+            self.assertEqual(len(cf), foam.count)
+            self.assertTrue(NP.array_equal(cf["position"], foam.positions))
+            self.assertTrue(NP.array_equal(cf["id"], foam.ids))
+            info, depth = sim.screen_map()
+            self.assertEqual(depth.shape, (info.height, info.width))
+            self.assertEqual(depth.dtype, NP.float32)
+            _, rows = sim.screen_map(use_numpy=False)
+            self.assertEqual([list(r) for r in depth.tolist()], rows)
+            # A 4x4 numpy matrix (translation in column 3) is accepted as a transform.
+            solid = sim.add_solid_sphere((0.4, 0.4, 0.4), 0.02)
+            m = NP.eye(4, dtype=NP.float32)
+            m[:3, 3] = (0.0, 0.0, 0.002)
+            sim.set_solid_transform(solid, m)
+            sim.add_solid_mesh(NP.array([(0.30, 0.30, 0.10), (0.40, 0.30, 0.10),
+                                         (0.30, 0.40, 0.10), (0.30, 0.30, 0.20)]),
+                               NP.array([(0, 2, 1), (0, 1, 3), (0, 3, 2), (1, 2, 3)]))
+            sim.step(DT)
+
+
+if __name__ == "__main__":
+    print("spume %s from %s, numpy %s" % (
+        spume.version(), spume.LIBRARY_PATH, NP.__version__ if NP is not None else "not used"))
+    unittest.main(verbosity=2)
