@@ -19,8 +19,18 @@ pub struct NeighborGrid {
 
 impl NeighborGrid {
     /// Bins `points` into cells of size `h` covering [lo, hi] (points outside are clamped in).
+    /// Cells are enlarged when there would be many more cells than points (queries stay exact).
     pub fn build(exec: &Exec, points: &[Vec3], h: f32, lo: Vec3, hi: Vec3) -> Self {
         let ext = hi - lo;
+        let mut h = h;
+        let cells = |h: f32| {
+            (0..3)
+                .map(|a| (ext[a] / h).ceil().max(1.0) as f64)
+                .product::<f64>()
+        };
+        while cells(h) > (8 * points.len() + 4096) as f64 {
+            h *= 1.5;
+        }
         let n = [0, 1, 2].map(|a| ((ext[a] / h).ceil() as usize).clamp(1, 1 << 12));
         let mut g = NeighborGrid {
             origin: lo,

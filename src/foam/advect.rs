@@ -97,7 +97,10 @@ fn cohesion(exec: &Exec, f: &mut FoamSet, frame: &WaterFrame, p: &FoamParams) {
         return;
     }
     let pts: Vec<Vec3> = surf.iter().map(|&i| f.x[i as usize]).collect();
-    let grid = NeighborGrid::build(exec, &pts, reach, frame.domain_min, frame.domain_max);
+    let (lo, hi) = pts
+        .iter()
+        .fold((pts[0], pts[0]), |(a, b), p| (a.inf(p), b.sup(p)));
+    let grid = NeighborGrid::build(exec, &pts, reach, lo, hi + Vec3::repeat(1e-6));
     let mut moved = pts.clone();
     let pr = &pts;
     exec.chunks_mut(&mut moved, CHUNK, |s, c| {

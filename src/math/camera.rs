@@ -47,6 +47,8 @@ pub struct Camera {
     depth_offset: f32,
     /// Rows solved by unprojection: [row0.xyz; row1.xyz; forward] in view space, inverted.
     solve: Matrix3<f32>,
+    /// Depth as an affine function of world position: depth = depth_row . (x, 1).
+    depth_row: Vector4<f32>,
     width: f32,
     height: f32,
 }
@@ -103,8 +105,11 @@ impl Camera {
         let solve = m.try_inverse().ok_or_else(|| {
             Error::invalid("camera projection matrix is singular (check its layout)")
         })?;
+        let fv = forward.transpose() * view.fixed_view::<3, 4>(0, 0);
+        let depth_row = Vector4::new(fv[0], fv[1], fv[2], fv[3] + depth_offset);
         Ok(Camera {
             desc,
+            depth_row,
             clip_from_world: proj * view,
             world_from_view,
             view_from_world: view,
@@ -148,19 +153,34 @@ impl Camera {
     /// `None` behind the camera (w <= 0) for a perspective camera.
     #[inline]
     pub fn project(&self, x: &Vec3) -> Option<Vec3> {
-        let c = self.clip(x);
-        let w = if self.perspective { c.w } else { 1.0 };
-        if self.perspective && w <= 0.0 {
+        self.project_w(x).map(|(s, _)| s)
+    }
+
+    /// `project` and the clip w (1 for orthographic cameras).
+    #[inline]
+    pub fn project_w(&self, x: &Vec3) -> Option<(Vec3, f32)> {
+        let h = Vector4::new(x.x, x.y, x.z, 1.0);
+        let m = &self.clip_from_world;
+        let cx = m.row(0).transpose().dot(&h);
+        let cy = m.row(1).transpose().dot(&h);
+        let w = if self.perspective {
+            m.row(3).transpose().dot(&h)
+        } else {
+            1.0
+        };
+        if w <= 0.0 {
             return None;
         }
-        let (nx, ny) = (c.x / w, c.y / w);
+        let (nx, ny) = (cx / w, cy / w);
         let ny = if self.desc.ndc_y_down { -ny } else { ny };
-        let v = self.view_from_world * Vector4::new(x.x, x.y, x.z, 1.0);
-        let depth = self.forward.dot(&Vec3::new(v.x, v.y, v.z)) + self.depth_offset;
-        Some(Vec3::new(
-            self.width * (0.5 + 0.5 * nx),
-            self.height * (0.5 - 0.5 * ny),
-            depth,
+        let depth = self.depth_row.dot(&h);
+        Some((
+            Vec3::new(
+                self.width * (0.5 + 0.5 * nx),
+                self.height * (0.5 - 0.5 * ny),
+                depth,
+            ),
+            w,
         ))
     }
 

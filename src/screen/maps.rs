@@ -62,46 +62,74 @@ pub fn splat(
             };
         }
     });
-    // Bin (particle, tile) pairs by tile, particles in index order.
+    // Bin (particle, tile) pairs by tile with a parallel counting sort (few tiles, so a histogram
+    // per chunk is cheap); each tile's list is in particle order.
     let tx = nx.div_ceil(TILE);
     let ty = ny.div_ceil(TILE);
+    let nt = tx * ty;
     let tile_range = |q: &Proj| {
-        let a = ((q.x - q.r).floor().max(0.0) as usize / TILE).min(tx - 1);
-        let b = ((q.x + q.r).ceil().max(0.0) as usize / TILE).min(tx - 1);
-        let c = ((q.y - q.r).floor().max(0.0) as usize / TILE).min(ty - 1);
-        let d = ((q.y + q.r).ceil().max(0.0) as usize / TILE).min(ty - 1);
-        (a, b, c, d)
+        let cl = |v: f32, n: usize| ((v.max(0.0) as usize) / TILE).min(n - 1);
+        (
+            cl(q.x - q.r, tx),
+            cl(q.x + q.r + 1.0, tx),
+            cl(q.y - q.r, ty),
+            cl(q.y + q.r + 1.0, ty),
+        )
     };
-    let mut start = vec![0u32; tx * ty + 1];
-    for q in &proj {
-        if q.r > 0.0 {
-            let (a, b, c, d) = tile_range(q);
-            for j in c..=d {
-                for i in a..=b {
-                    start[i + tx * j + 1] += 1;
+    const BIN: usize = 16384;
+    let hist: Vec<Vec<u32>> = exec.map_ranges(proj.len(), BIN, |r| {
+        let mut h = vec![0u32; nt];
+        for q in &proj[r] {
+            if q.r > 0.0 {
+                let (a, b, c, d) = tile_range(q);
+                for j in c..=d {
+                    for i in a..=b {
+                        h[i + tx * j] += 1;
+                    }
                 }
             }
         }
+        h
+    });
+    // Offsets: tile-major, then chunk order.
+    let mut start = vec![0u32; nt + 1];
+    for t in 0..nt {
+        start[t + 1] = start[t] + hist.iter().map(|h| h[t]).sum::<u32>();
     }
-    for t in 0..tx * ty {
-        start[t + 1] += start[t];
+    let mut chunk_off = vec![vec![0u32; nt]; hist.len()];
+    for t in 0..nt {
+        let mut o = start[t];
+        for (c, h) in hist.iter().enumerate() {
+            chunk_off[c][t] = o;
+            o += h[t];
+        }
     }
-    let mut next = start.clone();
-    let mut items = vec![0u32; start[tx * ty] as usize];
-    for (pi, q) in proj.iter().enumerate() {
-        if q.r > 0.0 {
-            let (a, b, c, d) = tile_range(q);
-            for j in c..=d {
-                for i in a..=b {
-                    let slot = &mut next[i + tx * j];
-                    items[*slot as usize] = pi as u32;
-                    *slot += 1;
+    let parts: Vec<Vec<(u32, u32)>> = exec.map_ranges(proj.len(), BIN, |r| {
+        let mut off = chunk_off[r.start / BIN].clone();
+        let mut out = Vec::with_capacity(r.len());
+        for pi in r {
+            let q = &proj[pi];
+            if q.r > 0.0 {
+                let (a, b, c, d) = tile_range(q);
+                for j in c..=d {
+                    for i in a..=b {
+                        let t = i + tx * j;
+                        out.push((off[t], pi as u32));
+                        off[t] += 1;
+                    }
                 }
             }
+        }
+        out
+    });
+    let mut items = vec![0u32; start[nt] as usize];
+    for part in parts {
+        for (slot, pi) in part {
+            items[slot as usize] = pi;
         }
     }
     let acc = frame.accelerations;
-    let tiles: Vec<(Vec<f32>, Vec<f32>, Vec<u32>)> = exec.map_tasks(tx * ty, |t| {
+    let tiles: Vec<(Vec<f32>, Vec<f32>, Vec<u32>)> = exec.map_tasks(nt, |t| {
         let (ti, tj) = (t % tx, t / tx);
         let (i0, j0) = (ti * TILE, tj * TILE);
         let (w_t, h_t) = (TILE.min(nx - i0), TILE.min(ny - j0));
