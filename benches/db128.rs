@@ -92,7 +92,7 @@ fn main() -> Result<(), spume::Error> {
     let last = rows.last().map(|r| r.1).unwrap_or_default();
     println!("median s/step          {wall:.4}");
     type Stage = (&'static str, fn(&spume::StepStats) -> f32);
-    let stages: [Stage; 14] = [
+    let stages: [Stage; 15] = [
         ("water step", |s| s.water.timings.total_ms),
         ("  sort", |s| s.water.timings.sort_ms),
         ("  transfer (P2G)", |s| s.water.timings.p2g_ms),
@@ -107,6 +107,7 @@ fn main() -> Result<(), spume::Error> {
         ("foam: spawn", |s| s.foam.timings.spawn_ms),
         ("foam: advection", |s| s.foam.timings.advect_ms),
         ("foam: dissolution", |s| s.foam.timings.dissolve_ms),
+        ("angular (Eq. 11-15)", |s| s.foam.timings.angular_ms),
     ];
     for (name, f) in stages {
         println!("{name:<24}{:.4}", med(&|s| f(s) as f64 / 1e3));

@@ -317,6 +317,19 @@ typedef struct SpumeSimDesc {
    * Surface foam cohesion strength in [0, 1]. Default 0.25.
    */
   float cohesion;
+  /**
+   * Support of the angular kernel (Eq. 11, 15) in water particle radii. Default 2.
+   */
+  float angular_support;
+  /**
+   * Cap of Eq. 15's velocity change, in multiples of the local water speed. Default 1.
+   */
+  float angular_velocity_limit;
+  /**
+   * 1 = also carry the comparison foam set (born identically, advected without the angular
+   * term; spume_sim_get_baseline_foam_buffer), 0 = off (default).
+   */
+  uint32_t compare_baseline;
 } SpumeSimDesc;
 
 /**
@@ -536,7 +549,8 @@ typedef struct SpumeWaterBuffer {
   const float *positions;
   const float *velocities;
   /**
-   * Angular velocity per particle (Eq. 13); NULL until the angular momentum stage is in.
+   * Angular velocity per particle (Eq. 13, rad/s); NULL when the angular stage is off
+   * (angular_momentum = 0 and no comparison mode) or before the first step.
    */
   const float *angular_velocities;
   /**
@@ -631,7 +645,7 @@ typedef struct SpumeStats {
    */
   float max_speed;
   /**
-   * Milliseconds of the last step, in all and per stage.
+   * Milliseconds of the last step, in all (water and foam) and per stage.
    */
   float ms_total;
   float ms_sort;
@@ -659,6 +673,11 @@ typedef struct SpumeStats {
    * Foam particles of each SPUME_FOAM_KIND_* after the step.
    */
   uint32_t foam_by_kind[4];
+  /**
+   * The water's share of ms_total, and the angular stage's (Eq. 11-15).
+   */
+  float ms_water;
+  float ms_angular;
 } SpumeStats;
 
 /**
@@ -800,6 +819,15 @@ SpumeStatus spume_sim_set_solid_transform(struct SpumeSim *sim,
                                           uint32_t matrix_layout);
 
 /**
+ * Puts a solid where it is, now, without moving it there (no velocity): for placing a solid
+ * after adding it, or teleporting it. spume_sim_set_solid_transform moves it over the next step.
+ */
+SpumeStatus spume_sim_place_solid(struct SpumeSim *sim,
+                                  SpumeSolidId id,
+                                  const float *world_from_local,
+                                  uint32_t matrix_layout);
+
+/**
  * Removes a solid.
  */
 SpumeStatus spume_sim_remove_solid(struct SpumeSim *sim, SpumeSolidId id);
@@ -938,6 +966,14 @@ SpumeStatus spume_sim_step(struct SpumeSim *sim, float dt);
  * the camera set with spume_sim_set_projection_matrix: without a camera there is none.
  */
 SpumeStatus spume_sim_get_foam_buffer(const struct SpumeSim *sim, struct SpumeFoamBuffer *out);
+
+/**
+ * Comparison mode (desc.compare_baseline = 1): the foam born with the main set and advected without
+ * the angular term (the paper's Fig. 15: main set white, this one red). Same lifetime rules as
+ * spume_sim_get_foam_buffer. SPUME_ERR_NOT_FOUND when comparison mode is off.
+ */
+SpumeStatus spume_sim_get_baseline_foam_buffer(const struct SpumeSim *sim,
+                                               struct SpumeFoamBuffer *out);
 
 /**
  * Copies the foam particles into dst (capacity records). On success *out_count is the number

@@ -96,6 +96,13 @@ pub struct FoamParams {
     pub bubble_drag: f32,
     /// Strength in [0, 1] of the surface-foam spring. Default 0.25.
     pub cohesion: f32,
+    /// Support of the angular kernel W (Eq. 11, 15) in water particle radii, in [1, 8]. Default 2.
+    pub support: f32,
+    /// Cap of Eq. 15's velocity change as a multiple of the local water speed. Default 1.
+    pub velocity_limit: f32,
+    /// Comparison mode: also carry a second foam set, born identically, advected without the
+    /// angular term (the paper's Fig. 15). Default false.
+    pub compare_baseline: bool,
 }
 
 impl Default for FoamParams {
@@ -119,6 +126,9 @@ impl Default for FoamParams {
             bubble_buoyancy: 2.0,
             bubble_drag: 0.8,
             cohesion: 0.25,
+            support: 2.0,
+            velocity_limit: 1.0,
+            compare_baseline: false,
         }
     }
 }
@@ -163,6 +173,13 @@ impl FoamParams {
                 self.bubble_drag
             )));
         }
+        if !(self.support.is_finite() && (1.0..=8.0).contains(&self.support)) {
+            return Err(Error::invalid(format!(
+                "support must be in [1, 8] particle radii, got {}",
+                self.support
+            )));
+        }
+        nonneg("velocity_limit", self.velocity_limit)?;
         if !(0.0..=1.0).contains(&self.cohesion) {
             return Err(Error::invalid(format!(
                 "cohesion must be in [0, 1], got {}",

@@ -21,6 +21,7 @@
 // Grid code indexes several arrays with one index; iterator rewrites would hide that.
 #![allow(clippy::needless_range_loop)]
 
+pub mod angular;
 pub mod desc;
 pub mod error;
 pub mod ffi;

@@ -81,6 +81,30 @@ impl NeighborGrid {
         self.h
     }
 
+    /// Index of the cell holding `p`.
+    #[inline]
+    pub fn cell_index(&self, p: &Vec3) -> usize {
+        self.cell_of(p)
+    }
+
+    /// Flags every cell within `radius` of any of `pts` (for working only where something is).
+    pub fn cells_near(&self, pts: &[Vec3], radius: f32) -> Vec<bool> {
+        let mut m = vec![false; self.start.len() - 1];
+        let reach = (radius * self.inv_h).ceil().max(1.0) as usize;
+        for p in pts {
+            let [i, j, k] = self.coords(p);
+            for kk in k.saturating_sub(reach)..(k + reach + 1).min(self.n[2]) {
+                for jj in j.saturating_sub(reach)..(j + reach + 1).min(self.n[1]) {
+                    let row = self.n[0] * (jj + self.n[1] * kk);
+                    for ii in i.saturating_sub(reach)..(i + reach + 1).min(self.n[0]) {
+                        m[row + ii] = true;
+                    }
+                }
+            }
+        }
+        m
+    }
+
     /// Calls `f(index)` for every point in the cells within `radius` of `p` (radius <= cell size
     /// visits the 27 surrounding cells), in a fixed order. Distances are the caller's to test.
     #[inline]

@@ -38,6 +38,8 @@ pub struct StepStats {
     pub time: f64,
     pub water: WaterStats,
     pub foam: FoamStats,
+    /// Milliseconds of the whole step (water, foam, angular).
+    pub total_ms: f32,
 }
 
 /// One simulation: the water, its scene, and (later stages) its foam.
@@ -142,10 +144,13 @@ impl Simulation {
                 self.desc.max_dt
             )));
         }
+        let t_start = std::time::Instant::now();
         let exec = &self.exec;
         let water = &mut self.water;
         let ws = exec.install(|| water.step(exec, dt));
         self.last_dt = dt;
+        // The angular momentum rides in the water's carried channel; the water never reads it.
+        let mut l = std::mem::take(&mut self.water.p.aux);
         let frame = frame_of(&self.water, dt);
         let (foam, cam, fp, seed) = (
             &mut self.foam,
@@ -153,12 +158,14 @@ impl Simulation {
             &self.desc.foam,
             self.desc.seed,
         );
-        exec.install(|| foam.step(exec, &frame, cam, fp, seed, dt));
+        exec.install(|| foam.step(exec, &frame, &mut l, cam, fp, seed, dt));
+        self.water.p.aux = l;
         self.stats = StepStats {
             step: self.water.steps,
             time: self.water.time,
             water: ws,
             foam: self.foam.stats,
+            total_ms: t_start.elapsed().as_secs_f32() * 1e3,
         };
         Ok(&self.stats)
     }
@@ -237,6 +244,16 @@ impl Simulation {
     ) -> Result<()> {
         check_iso(&world_from_local)?;
         self.solid_mut(id)?.motion.target = world_from_local;
+        self.water.invalidate_geometry();
+        Ok(())
+    }
+
+    /// Puts a solid at `world_from_local` now, without moving it there (no velocity).
+    pub fn place_solid(&mut self, id: SolidId, world_from_local: Isometry3<f32>) -> Result<()> {
+        check_iso(&world_from_local)?;
+        let s = self.solid_mut(id)?;
+        s.motion.prev = world_from_local;
+        s.motion.target = world_from_local;
         self.water.invalidate_geometry();
         Ok(())
     }
@@ -408,6 +425,18 @@ impl Simulation {
     /// The foam particles after the last step.
     pub fn foam(&self) -> &FoamSet {
         &self.foam.set
+    }
+
+    /// Comparison mode (`compare_baseline`): the foam born with `foam()`, advected without the
+    /// angular term.
+    pub fn baseline_foam(&self) -> Option<&FoamSet> {
+        self.foam.baseline.as_ref()
+    }
+
+    /// Angular velocity of each water particle (Eq. 13), aligned with `water()`; empty when the
+    /// angular stage is off.
+    pub fn water_angular_velocities(&self) -> &[Vec3] {
+        &self.foam.angular.omega
     }
 
     /// Adds a foam particle by hand (surface foam, full lifespan); returns its id. For hosts that

@@ -99,7 +99,8 @@ fn cpp_binding_test_program_passes() {
         show(&compile)
     );
     let out = run(
-        &mut Command::new(&exe),
+        // Without cargo's LD_LIBRARY_PATH, which the loader searches before the rpath (stale copies).
+        Command::new(&exe).env_remove("LD_LIBRARY_PATH"),
         "could not run the compiled C++ test",
     );
     println!("{}", show(&out));

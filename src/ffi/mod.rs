@@ -187,6 +187,13 @@ pub struct SpumeSimDesc {
     pub bubble_drag: f32,
     /// Surface foam cohesion strength in [0, 1]. Default 0.25.
     pub cohesion: f32,
+    /// Support of the angular kernel (Eq. 11, 15) in water particle radii. Default 2.
+    pub angular_support: f32,
+    /// Cap of Eq. 15's velocity change, in multiples of the local water speed. Default 1.
+    pub angular_velocity_limit: f32,
+    /// 1 = also carry the comparison foam set (born identically, advected without the angular
+    /// term; spume_sim_get_baseline_foam_buffer), 0 = off (default).
+    pub compare_baseline: u32,
 }
 
 /// A camera: the host's own view and projection matrices. Fill with SPUME_CAMERA_DESC_INIT (a
@@ -293,7 +300,8 @@ pub struct SpumeWaterBuffer {
     pub count: usize,
     pub positions: *const f32,
     pub velocities: *const f32,
-    /// Angular velocity per particle (Eq. 13); NULL until the angular momentum stage is in.
+    /// Angular velocity per particle (Eq. 13, rad/s); NULL when the angular stage is off
+    /// (angular_momentum = 0 and no comparison mode) or before the first step.
     pub angular_velocities: *const f32,
     /// Stable ids, unique over the simulation's life.
     pub ids: *const u64,
@@ -348,7 +356,7 @@ pub struct SpumeStats {
     pub water_refused: u32,
     /// Largest water speed (m/s).
     pub max_speed: f32,
-    /// Milliseconds of the last step, in all and per stage.
+    /// Milliseconds of the last step, in all (water and foam) and per stage.
     pub ms_total: f32,
     pub ms_sort: f32,
     pub ms_transfer: f32,
@@ -369,6 +377,9 @@ pub struct SpumeStats {
     pub foam_refused: u32,
     /// Foam particles of each SPUME_FOAM_KIND_* after the step.
     pub foam_by_kind: [u32; 4],
+    /// The water's share of ms_total, and the angular stage's (Eq. 11-15).
+    pub ms_water: f32,
+    pub ms_angular: f32,
 }
 
 /// A simulation handle (opaque). One thread at a time; separate handles are independent.
@@ -540,6 +551,12 @@ fn req_mut<'a, T>(p: *mut T, name: &str) -> Call<&'a mut T> {
 
 fn vec3(p: *const f32, name: &str) -> Call<Vec3> {
     let a = req(p as *const [f32; 3], name)?;
+    if a.iter().any(|v| !v.is_finite()) {
+        return Err(fail(
+            SPUME_ERR_INVALID_ARGUMENT,
+            format!("{name} must be finite, got {a:?}"),
+        ));
+    }
     Ok(Vec3::from(*a))
 }
 
@@ -641,6 +658,9 @@ fn default_sim_desc() -> SpumeSimDesc {
         bubble_buoyancy: d.foam.bubble_buoyancy,
         bubble_drag: d.foam.bubble_drag,
         cohesion: d.foam.cohesion,
+        angular_support: d.foam.support,
+        angular_velocity_limit: d.foam.velocity_limit,
+        compare_baseline: d.foam.compare_baseline as u32,
     }
 }
 
@@ -704,6 +724,9 @@ fn sim_desc_from_c(c: &SpumeSimDesc) -> Call<SimDesc> {
             bubble_buoyancy: c.bubble_buoyancy,
             bubble_drag: c.bubble_drag,
             cohesion: c.cohesion,
+            support: c.angular_support,
+            velocity_limit: c.angular_velocity_limit,
+            compare_baseline: bool01(c.compare_baseline, "compare_baseline")?,
         },
     })
 }
@@ -813,8 +836,18 @@ pub unsafe extern "C" fn spume_sim_create(
                 ),
             ));
         }
-        let d = sim_desc_from_c(&c)?;
-        let sim = Simulation::new(d)?;
+        let made = sim_desc_from_c(&c).and_then(|d| Simulation::new(d).map_err(Fail::from));
+        let sim = match made {
+            Ok(sim) => sim,
+            Err(e) => {
+                if let Some(cb) = c.log_callback {
+                    let m = cstring(&e.message);
+                    // SAFETY: the callback and user pointer the host put in the desc.
+                    unsafe { cb(c.log_user_data, SPUME_LOG_ERROR, m.as_ptr()) };
+                }
+                return Err(e);
+            }
+        };
         let h = Box::new(SpumeSim {
             sim,
             poisoned: Cell::new(false),
@@ -962,6 +995,23 @@ pub unsafe extern "C" fn spume_sim_set_solid_transform(
         s.sim
             .set_solid_transform_matrix(SolidId(id), m, layout(matrix_layout)?)?;
         Ok(())
+    });
+    finish(sim, r)
+}
+
+/// Puts a solid where it is, now, without moving it there (no velocity): for placing a solid
+/// after adding it, or teleporting it. spume_sim_set_solid_transform moves it over the next step.
+#[no_mangle]
+pub unsafe extern "C" fn spume_sim_place_solid(
+    sim: *mut SpumeSim,
+    id: SpumeSolidId,
+    world_from_local: *const f32,
+    matrix_layout: u32,
+) -> SpumeStatus {
+    let r = with_sim_mut(sim, |s| {
+        let m = req(world_from_local as *const [f32; 16], "world_from_local")?;
+        let t = rigid_from_matrix(&matrix_from_slice(m, layout(matrix_layout)?))?;
+        Ok(s.sim.place_solid(SolidId(id), t)?)
     });
     finish(sim, r)
 }
@@ -1430,30 +1480,52 @@ pub unsafe extern "C" fn spume_sim_get_foam_buffer(
 ) -> SpumeStatus {
     let r = with_sim(sim, |s| {
         let o = req_mut(out, "out")?;
-        let f = s.sim.foam();
-        let n = f.len();
-        let nn = |p: *const f32| if n == 0 { std::ptr::null() } else { p };
-        *o = SpumeFoamBuffer {
-            count: n,
-            positions: nn(f.x.as_ptr() as *const f32),
-            velocities: nn(f.v.as_ptr() as *const f32),
-            lifetimes: nn(f.life.as_ptr()),
-            kinds: if n == 0 {
-                std::ptr::null()
-            } else {
-                f.kind.as_ptr()
-            },
-            angular_speeds: nn(f.angular_speed.as_ptr()),
-            ids: if n == 0 {
-                std::ptr::null()
-            } else {
-                f.id.as_ptr()
-            },
-            generation: s.generation,
-        };
+        *o = foam_view(s.sim.foam(), s.generation);
         Ok(())
     });
     finish(sim, r)
+}
+
+/// Comparison mode (desc.compare_baseline = 1): the foam born with the main set and advected without
+/// the angular term (the paper's Fig. 15: main set white, this one red). Same lifetime rules as
+/// spume_sim_get_foam_buffer. SPUME_ERR_NOT_FOUND when comparison mode is off.
+#[no_mangle]
+pub unsafe extern "C" fn spume_sim_get_baseline_foam_buffer(
+    sim: *const SpumeSim,
+    out: *mut SpumeFoamBuffer,
+) -> SpumeStatus {
+    let r = with_sim(sim, |s| {
+        let o = req_mut(out, "out")?;
+        let b = s.sim.baseline_foam().ok_or_else(|| {
+            fail(SPUME_ERR_NOT_FOUND, "comparison mode is off: create the simulation with desc.compare_baseline = 1 and step")
+        })?;
+        *o = foam_view(b, s.generation);
+        Ok(())
+    });
+    finish(sim, r)
+}
+
+fn foam_view(f: &crate::foam::FoamSet, generation: u64) -> SpumeFoamBuffer {
+    let n = f.len();
+    let nn = |p: *const f32| if n == 0 { std::ptr::null() } else { p };
+    SpumeFoamBuffer {
+        count: n,
+        positions: nn(f.x.as_ptr() as *const f32),
+        velocities: nn(f.v.as_ptr() as *const f32),
+        lifetimes: nn(f.life.as_ptr()),
+        kinds: if n == 0 {
+            std::ptr::null()
+        } else {
+            f.kind.as_ptr()
+        },
+        angular_speeds: nn(f.angular_speed.as_ptr()),
+        ids: if n == 0 {
+            std::ptr::null()
+        } else {
+            f.id.as_ptr()
+        },
+        generation,
+    }
 }
 
 /// Copies the foam particles into dst (capacity records). On success *out_count is the number
@@ -1594,7 +1666,14 @@ pub unsafe extern "C" fn spume_sim_get_water_buffer(
             count: n,
             positions: p(w.positions),
             velocities: p(w.velocities),
-            angular_velocities: std::ptr::null(),
+            angular_velocities: {
+                let om = s.sim.water_angular_velocities();
+                if n == 0 || om.len() != n {
+                    std::ptr::null()
+                } else {
+                    om.as_ptr() as *const f32
+                }
+            },
             ids: if n == 0 {
                 std::ptr::null()
             } else {
@@ -1683,7 +1762,7 @@ pub unsafe extern "C" fn spume_sim_get_stats(
             water_thinned: w.reseed_removed,
             water_refused: w.refused,
             max_speed: w.max_speed,
-            ms_total: t.total_ms,
+            ms_total: st.total_ms,
             ms_sort: t.sort_ms,
             ms_transfer: t.p2g_ms,
             ms_pressure: t.pressure_ms,
@@ -1699,6 +1778,8 @@ pub unsafe extern "C" fn spume_sim_get_stats(
             ms_dissolve: st.foam.timings.dissolve_ms,
             foam_refused: st.foam.refused,
             foam_by_kind: st.foam.by_kind,
+            ms_water: t.total_ms,
+            ms_angular: st.foam.timings.angular_ms,
         };
         Ok(())
     });

@@ -77,6 +77,10 @@ pub fn advect(
             }
         }
     });
+}
+
+/// After the angular transfer: the surface-foam spring, then solids and walls.
+pub fn finish(exec: &Exec, f: &mut FoamSet, frame: &WaterFrame, p: &FoamParams) {
     cohesion(exec, f, frame, p);
     exec.chunks_mut2(&mut f.x, &mut f.v, CHUNK, |_, xc, vc| {
         frame.boundary.keep_inside(xc, vc)

@@ -6,6 +6,7 @@ pub mod advect;
 pub mod dissolve;
 pub mod spawn;
 
+use crate::angular::{AngularParams, AngularStage};
 use crate::desc::FoamParams;
 use crate::frame::WaterFrame;
 use crate::math::camera::Camera;
@@ -73,6 +74,8 @@ pub struct FoamTimings {
     pub candidates_ms: f32,
     pub spawn_ms: f32,
     pub advect_ms: f32,
+    /// Eq. 11-15: torque, angular momentum, transfer to foam.
+    pub angular_ms: f32,
     pub dissolve_ms: f32,
 }
 
@@ -97,6 +100,9 @@ pub struct FoamStats {
 #[derive(Default)]
 pub struct FoamStage {
     pub set: FoamSet,
+    /// Comparison mode: the same births advected without the angular term (Fig. 15's red).
+    pub baseline: Option<FoamSet>,
+    pub angular: AngularStage,
     pub maps: Option<ScreenMaps>,
     pub stats: FoamStats,
     next_id: u64,
@@ -104,6 +110,25 @@ pub struct FoamStage {
 }
 
 impl FoamStage {
+    /// Appends one particle to the comparison set (with the id of its twin in the main set).
+    pub fn push_baseline(
+        &mut self,
+        x: crate::math::Vec3,
+        v: crate::math::Vec3,
+        label: u32,
+        life: f32,
+        id: u64,
+    ) {
+        push_into(
+            self.baseline.get_or_insert_with(FoamSet::default),
+            x,
+            v,
+            label,
+            life,
+            id,
+        );
+    }
+
     /// Appends one particle; returns its id.
     pub fn push(
         &mut self,
@@ -125,10 +150,13 @@ impl FoamStage {
     }
 
     /// Runs the foam for the water frame of the step just taken.
+    /// `l` is the angular momentum carried with each water particle (Eq. 12).
+    #[allow(clippy::too_many_arguments)]
     pub fn step(
         &mut self,
         exec: &Exec,
         frame: &WaterFrame,
+        l: &mut [crate::math::Vec3],
         camera: Option<&Camera>,
         p: &FoamParams,
         seed: u64,
@@ -149,6 +177,57 @@ impl FoamStage {
         advect::classify(exec, &mut self.set, frame, &grid);
         advect::advect(exec, &mut self.set, frame, &grid, p, dt);
         tm.advect_ms = ms(t0);
+        let ap = AngularParams {
+            alpha: p.alpha,
+            inertia_k: p.inertia_k,
+            support: p.support,
+            velocity_limit: p.velocity_limit,
+        };
+        let angular_on = p.angular_momentum || p.compare_baseline;
+        let t0 = Instant::now();
+        if angular_on {
+            let agrid = &grid;
+            let mut foam_pts: Vec<&[crate::math::Vec3]> = vec![&self.set.x];
+            if let Some(b) = &self.baseline {
+                foam_pts.push(&b.x);
+            }
+            self.angular
+                .update(exec, frame, agrid, l, &foam_pts, &ap, dt);
+            let f = &mut self.set;
+            let apply: Vec<bool> = f
+                .kind
+                .iter()
+                .map(|&k| p.angular_momentum && k != SPRAY)
+                .collect();
+            let dv = self.angular.transfer(
+                exec,
+                frame,
+                agrid,
+                &ap,
+                &f.x,
+                &mut f.v,
+                &apply,
+                &mut f.angular_speed,
+            );
+            for (x, d) in f.x.iter_mut().zip(&dv) {
+                *x += d * dt;
+            }
+        } else {
+            self.angular.omega.clear();
+        }
+        tm.angular_ms = ms(t0);
+        let t0 = Instant::now();
+        advect::finish(exec, &mut self.set, frame, p);
+        // The comparison set: born with the main set, advected without the angular term.
+        if p.compare_baseline {
+            let b = self.baseline.get_or_insert_with(FoamSet::default);
+            advect::classify(exec, b, frame, &grid);
+            advect::advect(exec, b, frame, &grid, p, dt);
+            advect::finish(exec, b, frame, p);
+        } else {
+            self.baseline = None;
+        }
+        tm.advect_ms += ms(t0);
 
         self.maps = None;
         if let Some(cam) = camera {
@@ -184,7 +263,10 @@ impl FoamStage {
                     st.refused += 1;
                     continue;
                 }
-                self.push(b.x, b.v, b.label, p.lifetime);
+                let id = self.push(b.x, b.v, b.label, p.lifetime);
+                if p.compare_baseline {
+                    self.push_baseline(b.x, b.v, b.label, p.lifetime, id);
+                }
                 st.spawned += 1;
             }
             tm.spawn_ms = ms(t0);
@@ -195,6 +277,9 @@ impl FoamStage {
             dissolve::dissolve(&mut self.set, camera, self.maps.as_ref(), p, seed, dt);
         st.dissolved = dissolved;
         st.thinned = thinned;
+        if let Some(base) = self.baseline.as_mut() {
+            dissolve::dissolve(base, camera, self.maps.as_ref(), p, seed, dt);
+        }
         tm.dissolve_ms = ms(t0);
         st.count = self.set.len() as u32;
         for &k in &self.set.kind {
@@ -204,6 +289,23 @@ impl FoamStage {
         self.stats = st;
         self.steps += 1;
     }
+}
+
+fn push_into(
+    s: &mut FoamSet,
+    x: crate::math::Vec3,
+    v: crate::math::Vec3,
+    label: u32,
+    life: f32,
+    id: u64,
+) {
+    s.x.push(x);
+    s.v.push(v);
+    s.life.push(life);
+    s.kind.push(label);
+    s.label.push(label);
+    s.angular_speed.push(0.0);
+    s.id.push(id);
 }
 
 /// Length that makes curvature dimensionless: a hundredth of the domain's largest extent, so

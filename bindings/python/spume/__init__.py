@@ -120,6 +120,7 @@ class SimDesc(_Struct):
         ("weber_min", _flt), ("weber_max", _flt), ("foam_lifetime", _flt),
         ("momentum_gain", _flt), ("max_screen_density", _u32), ("spray_drag", _flt),
         ("bubble_buoyancy", _flt), ("bubble_drag", _flt), ("cohesion", _flt),
+        ("angular_support", _flt), ("angular_velocity_limit", _flt), ("compare_baseline", _u32),
     ]
 
 
@@ -187,7 +188,7 @@ class Stats(_Struct):
         ("ms_advect", _flt), ("ms_solids", _flt), ("ms_sources", _flt), ("ms_maps", _flt),
         ("ms_curvature", _flt), ("ms_candidates", _flt), ("ms_spawn", _flt),
         ("ms_foam_advect", _flt), ("ms_dissolve", _flt), ("foam_refused", _u32),
-        ("foam_by_kind", _u32 * 4),
+        ("foam_by_kind", _u32 * 4), ("ms_water", _flt), ("ms_angular", _flt),
     ]
 
 
@@ -220,7 +221,8 @@ _HEADER_DECLS = {
         float projective_spacing; SpumeLogFn log_callback; void *log_user_data;
         uint32_t curvature_iterations; float spawn_rate; float weber_min; float weber_max;
         float foam_lifetime; float momentum_gain; uint32_t max_screen_density;
-        float spray_drag; float bubble_buoyancy; float bubble_drag; float cohesion;""",
+        float spray_drag; float bubble_buoyancy; float bubble_drag; float cohesion;
+        float angular_support; float angular_velocity_limit; uint32_t compare_baseline;""",
     "SpumeEmitterDesc": """size_t struct_size; uint32_t shape; float half_extents[3];
         float radius; float half_height; float transform[16]; uint32_t matrix_layout;
         float velocity[3]; float rate; uint32_t enabled;""",
@@ -246,7 +248,7 @@ _HEADER_DECLS = {
         float ms_extrapolate; float ms_advect; float ms_solids; float ms_sources;
         float ms_maps; float ms_curvature; float ms_candidates; float ms_spawn;
         float ms_foam_advect; float ms_dissolve; uint32_t foam_refused;
-        uint32_t foam_by_kind[4];""",
+        uint32_t foam_by_kind[4]; float ms_water; float ms_angular;""",
     "SpumeScreenMap": """uint32_t width; uint32_t height; float spacing;""",
 }
 

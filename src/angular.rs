@@ -1,0 +1,256 @@
+//! Angular momentum of water particles and its transfer to foam (the paper's Sec. 3.2).
+//!
+//! - Eq. 11: torque from neighbours' forces, tau_p = sum_np (r_np x (f_np - f_mean)) W(p, np);
+//! - Eq. 12: L_p(n+1) = L_p(n) + tau_p dt, carried with the particle;
+//! - Eq. 13: omega_p = L_p / I_p, I_p = k m_p h^2;
+//! - Eq. 14: omega_pf = ((x_f - x_p) x (v_f - v_p)) / |x_f - x_p|^2;
+//! - Eq. 15: v_f(n+1) = v_f* + alpha sum_p (omega_p - omega_pf) x (x_f - x_p) W_pf.
+//!
+//! Choices, each for a stated reason:
+//! - W is the poly6 kernel shape of Mueller et al. 2003 (smooth, compact, no square root) with support
+//!   `h` (default 2 particle radii: about 20 neighbours at 8 particles a cell), normalised so the
+//!   weights of a neighbourhood sum to 1: alpha and k then do not depend on how many particles a
+//!   neighbourhood holds (resolution, surface).
+//! - Eq. 11-13 run for the water particles in the grid cells within one support of a foam particle
+//!   (where omega is used, Eq. 15); elsewhere L is held as it is, riding with the particle.
+//!   This keeps the cost proportional to the foam, not to the whole water body.
+//! - f_np is the non-gravitational force the water core keeps (pressure, solids, force fields), and
+//!   the neighbourhood's weighted mean force is subtracted: a uniform force (the pressure that holds
+//!   still water up, which is one-sided at the surface and at walls) then gives no torque at all, and
+//!   what remains is the curl of the force field: tau_p / m = M curl a, M the weighted mean of
+//!   |r|^2 / 3.
+//! - r_np = x_np - x_p, the torque of the neighbour's force about p. Eq. 11 as printed has
+//!   x_p - x_np, which turns the foam against the water's own vorticity; the sign here turns it with.
+//! - I_p = k m_p h^2: the paper's I = k m is in its own length units; h, the kernel support, makes
+//!   omega an angular velocity (1/s) at any scale (k = 1/30 gives d omega / dt of a few times
+//!   curl a / 2, the rotation of the fluid, exaggerated, as the paper intends).
+//! - Eq. 15 is applied to foam carried by the water (wave and surface foam, bubbles); its change of
+//!   velocity is capped at `velocity_limit` times the local water speed, so no foam outruns the
+//!   water by more than that at any alpha.
+
+use crate::frame::WaterFrame;
+use crate::math::Vec3;
+use crate::neighbors::NeighborGrid;
+use crate::par::{Exec, CHUNK};
+
+/// Settings of the angular stage.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AngularParams {
+    /// Angular momentum transfer alpha (Eq. 15).
+    pub alpha: f32,
+    /// Inertia weight k (Eq. 13).
+    pub inertia_k: f32,
+    /// Kernel support in water particle radii.
+    pub support: f32,
+    /// Largest |delta v| of Eq. 15 as a multiple of the local water speed.
+    pub velocity_limit: f32,
+}
+
+/// The smooth SPH kernel shape of Mueller et al. 2003 ("poly6"), (1 - q^2)^3 on q = r / h
+/// (1 at 0, 0 with zero slope at 1), taken on q^2 = r^2 / h^2: no square root in the sums.
+#[inline]
+pub fn kernel_q2(q2: f32) -> f32 {
+    if q2 >= 1.0 {
+        0.0
+    } else {
+        let t = 1.0 - q2;
+        t * t * t
+    }
+}
+
+/// Angular state of the water: omega per particle after the last step (aligned with the frame).
+#[derive(Clone, Debug, Default)]
+pub struct AngularStage {
+    pub omega: Vec<Vec3>,
+    /// Particles with an id at or above this are new since the last step.
+    watermark: u64,
+}
+
+impl AngularStage {
+    /// Support radius (m) for a frame.
+    pub fn support(frame: &WaterFrame, p: &AngularParams) -> f32 {
+        p.support * frame.particle_radius
+    }
+
+    /// Eq. 11-13: integrates the torque into each particle's L (carried in `l`, one per water
+    /// particle) and updates omega. New particles get L interpolated from their old neighbours.
+    #[allow(clippy::too_many_arguments)]
+    pub fn update(
+        &mut self,
+        exec: &Exec,
+        frame: &WaterFrame,
+        grid: &NeighborGrid,
+        l: &mut [Vec3],
+        foam: &[&[Vec3]],
+        p: &AngularParams,
+        dt: f32,
+    ) {
+        let h = Self::support(frame, p);
+        let inv_h2 = 1.0 / (h * h);
+        let mut near = vec![false; 0];
+        for pts in foam {
+            let m = grid.cells_near(pts, h);
+            if near.is_empty() {
+                near = m;
+            } else {
+                near.iter_mut().zip(m).for_each(|(a, b)| *a |= b);
+            }
+        }
+        let active = |x: &Vec3| !near.is_empty() && near[grid.cell_index(x)];
+        let x = frame.positions;
+        let f = frame.forces;
+        let ids = frame.ids;
+        let mark = self.watermark;
+        // New particles: L from the old neighbours (weighted mean), before the torque.
+        let has_new = ids.iter().any(|&id| id >= mark) && mark > 0;
+        if has_new {
+            let l_old = l.to_vec();
+            exec.chunks_mut(l, CHUNK, |s, c| {
+                for (o, li) in c.iter_mut().enumerate() {
+                    let i = s + o;
+                    if ids[i] < mark || !active(&x[i]) {
+                        continue;
+                    }
+                    let (mut sum, mut wsum) = (Vec3::zeros(), 0.0f32);
+                    grid.for_each_candidate(&x[i], h, |j| {
+                        let j = j as usize;
+                        if ids[j] >= mark {
+                            return;
+                        }
+                        let w = kernel_q2((x[j] - x[i]).norm_squared() * inv_h2);
+                        sum += l_old[j] * w;
+                        wsum += w;
+                    });
+                    *li = if wsum > 0.0 {
+                        sum / wsum
+                    } else {
+                        Vec3::zeros()
+                    };
+                }
+            });
+        }
+        // Eq. 11 and Eq. 12.
+        let mut tau = vec![Vec3::zeros(); x.len()];
+        exec.chunks_mut(&mut tau, CHUNK, |s, c| {
+            for (o, t) in c.iter_mut().enumerate() {
+                let i = s + o;
+                if !active(&x[i]) {
+                    continue;
+                }
+                let (mut wsum, mut fsum, mut rw) = (0.0f32, Vec3::zeros(), Vec3::zeros());
+                let mut acc = Vec3::zeros();
+                grid.for_each_candidate(&x[i], h, |j| {
+                    let j = j as usize;
+                    if j == i {
+                        return;
+                    }
+                    let r = x[j] - x[i];
+                    let w = kernel_q2(r.norm_squared() * inv_h2);
+                    if w > 0.0 {
+                        wsum += w;
+                        fsum += f[j] * w;
+                        rw += r * w;
+                        acc += r.cross(&f[j]) * w;
+                    }
+                });
+                if wsum > 0.0 {
+                    // sum W r x (f - f_mean) = sum W r x f - (sum W r) x f_mean
+                    let fmean = fsum / wsum;
+                    *t = (acc - rw.cross(&fmean)) / wsum;
+                }
+            }
+        });
+        for (li, ti) in l.iter_mut().zip(&tau) {
+            *li += ti * dt;
+        }
+        // Eq. 13.
+        let inv_i = 1.0 / (p.inertia_k * frame.particle_mass * h * h);
+        self.omega.resize(x.len(), Vec3::zeros());
+        exec.chunks_mut(&mut self.omega, CHUNK, |s, c| {
+            for (o, w) in c.iter_mut().enumerate() {
+                *w = l[s + o] * inv_i;
+            }
+        });
+        self.watermark = ids.iter().copied().max().map_or(mark, |m| m + 1).max(mark);
+    }
+
+    /// Eq. 14-15 on foam velocities `v` (v_f*, after the per-kind advection), and the angular speed
+    /// of each foam particle's water neighbourhood. Returns the velocity changes applied (for the
+    /// position update).
+    #[allow(clippy::too_many_arguments)]
+    pub fn transfer(
+        &self,
+        exec: &Exec,
+        frame: &WaterFrame,
+        grid: &NeighborGrid,
+        p: &AngularParams,
+        xf: &[Vec3],
+        v: &mut [Vec3],
+        apply: &[bool],
+        speed: &mut [f32],
+    ) -> Vec<Vec3> {
+        let h = Self::support(frame, p);
+        let inv_h2 = 1.0 / (h * h);
+        let (xw, vw, om) = (frame.positions, frame.velocities, &self.omega);
+        let mut dv = vec![Vec3::zeros(); xf.len()];
+        let min_d2 = (0.1 * h) * (0.1 * h);
+        exec.chunks_mut3(&mut dv, v, speed, CHUNK, |s, dc, vc, sc| {
+            for o in 0..dc.len() {
+                let i = s + o;
+                let (x, vf) = (xf[i], vc[o]);
+                let (mut sum, mut wsum, mut spd) = (Vec3::zeros(), 0.0f32, 0.0f32);
+                grid.for_each_candidate(&x, h, |j| {
+                    let j = j as usize;
+                    let d = x - xw[j];
+                    let d2 = d.norm_squared();
+                    let w = kernel_q2(d2 * inv_h2);
+                    if w <= 0.0 {
+                        return;
+                    }
+                    wsum += w;
+                    spd += om[j].norm() * w;
+                    // Eq. 14, with |d|^2 kept above (0.1 h)^2.
+                    let w_pf = d.cross(&(vf - vw[j])) / d2.max(min_d2);
+                    sum += (om[j] - w_pf).cross(&d) * w;
+                });
+                if wsum <= 0.0 {
+                    sc[o] = 0.0;
+                    continue;
+                }
+                sc[o] = spd / wsum;
+                if !apply[i] {
+                    continue;
+                }
+                // Eq. 15, weights normalised, capped relative to the water's speed at the foam.
+                let cap = p.velocity_limit * frame.velocity_field.sample(&x).norm();
+                let d = (sum / wsum * p.alpha).cap_magnitude(cap);
+                if d.iter().all(|c| c.is_finite()) {
+                    vc[o] += d;
+                    dc[o] = d;
+                }
+            }
+        });
+        dv
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn kernel_is_smooth_and_compact() {
+        assert_eq!(kernel_q2(0.0), 1.0);
+        assert_eq!(kernel_q2(1.0), 0.0);
+        // (1 - 0.25)^3 at q = 0.5
+        assert!((kernel_q2(0.25) - 0.421875).abs() < 1e-6);
+        let mut prev = 1.0;
+        for i in 1..=100 {
+            let k = kernel_q2((i as f32 / 100.0).powi(2));
+            assert!(k <= prev);
+            prev = k;
+        }
+        // zero slope at the edge: the last step is tiny
+        assert!(kernel_q2(0.99f32.powi(2)) < 1e-5);
+    }
+}
