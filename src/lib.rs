@@ -33,6 +33,7 @@ pub mod par;
 pub mod render;
 pub mod screen;
 pub mod sim;
+pub mod validation;
 pub mod water;
 
 pub use desc::{FoamParams, SimDesc, Transfer};

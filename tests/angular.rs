@@ -1,3 +1,4 @@
+#![allow(clippy::needless_range_loop)] // index loops over several arrays at once
 //! Angular momentum (the paper's Sec. 3.2): water untouched, stable at alpha = 10 and 100, and a
 //! measurable effect on foam in a stirred tank.
 
@@ -139,4 +140,131 @@ fn stable_at_the_papers_alpha_and_at_ten_times_it() {
             "alpha {alpha}: foam at {worst:.2} times the water speed"
         );
     }
+}
+
+#[test]
+fn wave_experiment_disperses_foam_that_still_follows_the_wave() {
+    // The paper's Fig. 9 (Sec. 5.1): 100 water particles moved by Eq. 17, random angular velocity
+    // held fixed, 5000 foam particles on the same initial distribution, with and without Eq. 15.
+    let exec = spume::par::Exec::new(2).unwrap();
+    let wave = spume::validation::Wave {
+        v0: 0.2,
+        y0: 0.1,
+        lambda0: 1.0,
+        f0: 0.5,
+    };
+    let run = |alpha: f32| {
+        spume::validation::run_wave(&exec, wave, 100, 5000, 2.0, 20.0, alpha, 200, 0.01, 9)
+    };
+    let (with, without) = (run(10.0), run(0.0));
+    let (sw, so) = (
+        *with.spread.last().unwrap(),
+        *without.spread.last().unwrap(),
+    );
+    let (ow, oo) = (
+        *with.off_wave.last().unwrap(),
+        *without.off_wave.last().unwrap(),
+    );
+    println!("after 2 s: spread from the nearest water particle {sw:.4} m with, {so:.4} m without");
+    println!(
+        "           mean |y_f - wave| {ow:.4} m with, {oo:.4} m without (wave amplitude 0.1 m)"
+    );
+    // Clearly different dispersion: at least 20% apart.
+    assert!(
+        sw > 1.2 * so || sw < so / 1.2,
+        "spread {sw} with vs {so} without"
+    );
+    // ... and the foam still follows the wave: on average within half the wave's amplitude of it.
+    assert!(ow < 0.05, "foam left the wave: mean |y_f - wave| = {ow}");
+}
+
+#[test]
+fn stirred_tank_foam_turns_with_the_waters_rotation() {
+    let mut d = SimDesc {
+        domain_max: [0.5, 0.5, 0.5],
+        cell_size: 1.0 / 32.0,
+        worker_count: 2,
+        ..Default::default()
+    };
+    d.foam.compare_baseline = true;
+    let mut sim = Simulation::new(d).unwrap();
+    sim.add_fluid_box([0.0, 0.0, 0.0], [0.5, 0.25, 0.5], [0.0; 3])
+        .unwrap();
+    let c = Vec3::new(0.25, 0.0, 0.25);
+    let paddle = sim
+        .add_solid_box([-0.12, 0.05, -0.02], [0.12, 0.4, 0.02])
+        .unwrap();
+    sim.place_solid(paddle, Isometry3::translation(c.x, c.y, c.z))
+        .unwrap();
+    let cam = look_at(
+        Vec3::new(0.25, 1.0, 0.8),
+        Vec3::new(0.25, 0.2, 0.25),
+        Vec3::y(),
+        0.9,
+        0.05,
+        10.0,
+        [320, 240],
+    )
+    .unwrap();
+    sim.set_camera(Camera::new(cam).unwrap());
+    // Vorticity-aligned motion: the foam's rotation about its water neighbours (Eq. 14's omega_pf)
+    // along the direction of their angular velocity, kernel-weighted, averaged over the foam.
+    let aligned = |sim: &Simulation, x: &[Vec3], v: &[Vec3], kinds: &[u32]| -> Option<f64> {
+        let w = sim.water();
+        let om = sim.water_angular_velocities();
+        let h = 2.0 * w.particle_radius;
+        let (mut s, mut n) = (0.0f64, 0usize);
+        for i in 0..x.len() {
+            if kinds[i] == spume::foam::SPRAY {
+                continue;
+            }
+            let (mut a, mut ws) = (0.0f32, 0.0f32);
+            for j in 0..w.len() {
+                let d = x[i] - w.positions[j];
+                let q2 = d.norm_squared() / (h * h);
+                if q2 >= 1.0 || om[j].norm() < 1e-6 {
+                    continue;
+                }
+                let k = (1.0 - q2).powi(3);
+                let w_pf =
+                    d.cross(&(v[i] - w.velocities[j])) / d.norm_squared().max((0.1 * h).powi(2));
+                a += w_pf.dot(&om[j].normalize()) * k;
+                ws += k;
+            }
+            if ws > 0.0 {
+                s += (a / ws) as f64;
+                n += 1;
+            }
+        }
+        (n > 0).then(|| s / n as f64)
+    };
+    let omega = 4.0;
+    let (mut with_sum, mut without_sum, mut frames) = (0.0f64, 0.0f64, 0usize);
+    for i in 1..=120 {
+        let rot = UnitQuaternion::from_axis_angle(&Vec3::y_axis(), omega * i as f32 / 60.0);
+        sim.set_solid_transform(paddle, Isometry3::from_parts(c.into(), rot))
+            .unwrap();
+        sim.step(1.0 / 60.0).unwrap();
+        if i > 60 && i % 10 == 0 {
+            let f = sim.foam();
+            let b = sim.baseline_foam().expect("comparison mode on");
+            if let (Some(a), Some(bb)) = (
+                aligned(&sim, &f.x, &f.v, &f.kind),
+                aligned(&sim, &b.x, &b.v, &b.kind),
+            ) {
+                with_sum += a;
+                without_sum += bb;
+                frames += 1;
+            }
+        }
+    }
+    assert!(frames >= 4, "too few frames with foam ({frames})");
+    let (with, without) = (with_sum / frames as f64, without_sum / frames as f64);
+    println!("foam rotation along the water's angular velocity: {with:.3} rad/s with the method, {without:.3} without");
+    // Measurably more: Eq. 15 turns the foam with the water's omega; without it the foam only follows
+    // the velocity field. Demand a clear margin: 0.1 rad/s and 50% more.
+    assert!(
+        with > without + 0.1 && with > 1.5 * without.max(0.0),
+        "with {with} vs without {without}"
+    );
 }

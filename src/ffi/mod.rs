@@ -571,31 +571,92 @@ fn layout(v: u32) -> Call<MatrixLayout> {
     }
 }
 
-/// Reads a caller's versioned struct: the library reads min(struct_size, its own size); a smaller
-/// struct_size must be the size of an earlier ABI version (there is none before version 1).
-fn read_versioned<T: Copy>(p: *const T, what: &str) -> Call<T> {
-    let size = *req(p as *const usize, what)?;
-    let own = std::mem::size_of::<T>();
-    if size < own {
-        return Err(fail(
-            SPUME_ERR_ABI_MISMATCH,
-            format!("{what}.struct_size is {size}, this library's is {own}: initialise it with its SPUME_*_INIT macro"),
-        ));
+/// A C struct that starts with `size_t struct_size` and only ever grows by appending fields.
+trait Versioned: Copy {
+    /// Start offset of every field, in order.
+    fn offsets() -> Vec<usize>;
+    /// Default value of every field.
+    fn defaults() -> Self;
+    /// The smallest struct_size accepted: the size of the struct as first published with ABI 1
+    /// (today's: fields appended later will be optional, taking their defaults when missing).
+    fn min_size() -> usize {
+        std::mem::size_of::<Self>()
     }
-    // SAFETY: non-null and, by struct_size, at least size_of::<T>() readable bytes; every field
-    // is plain data for which any bit pattern is a value.
-    Ok(unsafe { std::ptr::read_unaligned(p) })
 }
 
-/// Writes defaults into a caller's versioned struct of `size` bytes.
-fn init_versioned<T: Copy>(
-    p: *mut T,
-    abi_version: u32,
-    size: usize,
-    what: &str,
-    value: T,
-) -> Call<()> {
-    let out = req_mut(p, what)?;
+macro_rules! versioned {
+    ($t:ty, $defaults:expr; $($f:ident),+ $(,)?) => {
+        impl Versioned for $t {
+            fn offsets() -> Vec<usize> {
+                vec![$(std::mem::offset_of!($t, $f)),+]
+            }
+            fn defaults() -> Self {
+                $defaults
+            }
+        }
+    };
+}
+
+/// Bytes of a caller's struct of `size` bytes that hold whole fields of ours: min(size, ours),
+/// rounded down to the start of the first field that does not fit. None below `min_size`.
+fn versioned_len<T: Versioned>(size: usize) -> Option<usize> {
+    let own = std::mem::size_of::<T>();
+    if size >= own {
+        return Some(own);
+    }
+    if size < T::min_size() {
+        return None;
+    }
+    // A field is whole when the next one starts at or before `size`.
+    Some(
+        T::offsets()
+            .into_iter()
+            .skip(1)
+            .take_while(|&o| o <= size)
+            .last()
+            .unwrap_or(0),
+    )
+}
+
+/// Reads a caller's versioned struct: the library reads min(struct_size, its own size) bytes
+/// (whole fields only) and defaults the rest, so callers built against an older header keep
+/// working when fields are appended; a newer caller's extra fields are ignored.
+fn read_versioned<T: Versioned>(p: *const T, what: &str) -> Call<T> {
+    let size = *req(p as *const usize, what)?;
+    let n = versioned_len::<T>(size).ok_or_else(|| {
+        fail(
+            SPUME_ERR_ABI_MISMATCH,
+            format!(
+                "{what}.struct_size is {size}, smaller than any published size ({}): initialise it with its SPUME_*_INIT macro",
+                T::min_size()
+            ),
+        )
+    })?;
+    let mut v = T::defaults();
+    // SAFETY: non-null; the caller's struct holds struct_size >= n readable bytes, and the first n
+    // bytes of T are whole plain-data fields (any bit pattern is a value).
+    unsafe { std::ptr::copy_nonoverlapping(p as *const u8, &mut v as *mut T as *mut u8, n) };
+    Ok(v)
+}
+
+/// Writes an output struct into a caller's struct of struct_size bytes: whole fields only, never
+/// past the caller's size. `value.struct_size` is the caller's.
+fn write_versioned<T: Versioned>(out: *mut T, value: &T, what: &str) -> Call<()> {
+    let size = *req(out as *const usize, what)?;
+    let n = versioned_len::<T>(size).ok_or_else(|| {
+        fail(
+            SPUME_ERR_ABI_MISMATCH,
+            format!("{what}.struct_size is {size}: set it to sizeof the struct first"),
+        )
+    })?;
+    // SAFETY: out is non-null (checked above) and holds struct_size >= n writable bytes.
+    unsafe { std::ptr::copy_nonoverlapping(value as *const T as *const u8, out as *mut u8, n) };
+    Ok(())
+}
+
+/// Writes defaults into a caller's versioned struct of `size` bytes (whole fields only).
+fn init_versioned<T: Versioned>(p: *mut T, abi_version: u32, size: usize, what: &str) -> Call<()> {
+    req_mut(p, what)?;
     if abi_version != SPUME_ABI_VERSION {
         return Err(fail(
             SPUME_ERR_ABI_MISMATCH,
@@ -604,14 +665,19 @@ fn init_versioned<T: Copy>(
             ),
         ));
     }
-    let own = std::mem::size_of::<T>();
-    if size < own {
-        return Err(fail(
+    let n = versioned_len::<T>(size).ok_or_else(|| {
+        fail(
             SPUME_ERR_ABI_MISMATCH,
-            format!("{what} size {size} is smaller than this library's {own}: rebuild against this library's spume.h"),
-        ));
-    }
-    *out = value;
+            format!(
+                "{what} size {size} is too small for its leading fields: pass sizeof the struct"
+            ),
+        )
+    })?;
+    let mut v = T::defaults();
+    // SAFETY: struct_size is the first field of every versioned struct.
+    unsafe { *(&mut v as *mut T as *mut usize) = size };
+    // SAFETY: p is non-null and holds `size` >= n writable bytes.
+    unsafe { std::ptr::copy_nonoverlapping(&v as *const T as *const u8, p as *mut u8, n) };
     Ok(())
 }
 
@@ -731,6 +797,32 @@ fn sim_desc_from_c(c: &SpumeSimDesc) -> Call<SimDesc> {
     })
 }
 
+versioned!(SpumeSimDesc, default_sim_desc();
+    struct_size, abi_version, domain_min, domain_max, cell_size, gravity, worker_count, seed,
+    max_water_particles, max_foam_particles, max_substeps, max_cfl, max_dt, flip_ratio, transfer,
+    particles_per_cell, density, pressure_tolerance, max_pressure_iterations, reseed,
+    particle_separation, angular_momentum, alpha, beta, gamma, inertia_k, projective_spacing,
+    log_callback, log_user_data, curvature_iterations, spawn_rate, weber_min, weber_max,
+    foam_lifetime, momentum_gain, max_screen_density, spray_drag, bubble_buoyancy, bubble_drag,
+    cohesion, angular_support, angular_velocity_limit, compare_baseline);
+versioned!(SpumeCameraDesc, default_camera_desc();
+    struct_size, matrix_layout, clip_depth, flags, view, projection, viewport_width, viewport_height);
+versioned!(SpumeEmitterDesc, default_emitter_desc();
+    struct_size, shape, half_extents, radius, half_height, transform, matrix_layout, velocity, rate,
+    enabled);
+versioned!(SpumeForceFieldDesc, default_force_desc();
+    struct_size, kind, center, axis, radius, swirl, inward, lift, ramp_start, ramp_duration, strength);
+versioned!(SpumeStats, SpumeStats::default();
+    struct_size, step, time, water_count, foam_count, foam_spawned, foam_dissolved, substeps, cfl,
+    cfl_limited, pressure_iterations, pressure_residual, pressure_converged, water_emitted,
+    water_killed, water_reseeded, water_thinned, water_refused, max_speed, ms_total, ms_sort,
+    ms_transfer, ms_pressure, ms_extrapolate, ms_advect, ms_solids, ms_sources, ms_maps,
+    ms_curvature, ms_candidates, ms_spawn, ms_foam_advect, ms_dissolve, foam_refused, foam_by_kind,
+    ms_water, ms_angular);
+versioned!(SpumeSimInfo, SpumeSimInfo::default();
+    struct_size, resolution, domain_min, domain_max, cell_size, particle_radius, particle_mass,
+    worker_count);
+
 // ---------------------------------------------------------------------------------------------
 // Library
 
@@ -806,11 +898,7 @@ pub unsafe extern "C" fn spume_sim_desc_init(
     abi_version: u32,
     desc_size: usize,
 ) -> SpumeStatus {
-    guard(|| {
-        let mut d = default_sim_desc();
-        d.struct_size = desc_size;
-        init_versioned(desc, abi_version, desc_size, "desc", d)
-    })
+    guard(|| init_versioned(desc, abi_version, desc_size, "desc"))
 }
 
 /// Creates a simulation. *out_sim is set on success and NULL on failure (the message is in
@@ -1054,11 +1142,7 @@ pub unsafe extern "C" fn spume_emitter_desc_init(
     abi_version: u32,
     desc_size: usize,
 ) -> SpumeStatus {
-    guard(|| {
-        let mut d = default_emitter_desc();
-        d.struct_size = desc_size;
-        init_versioned(desc, abi_version, desc_size, "emitter desc", d)
-    })
+    guard(|| init_versioned(desc, abi_version, desc_size, "emitter desc"))
 }
 
 /// Adds an emitter. out_id may be NULL.
@@ -1218,11 +1302,7 @@ pub unsafe extern "C" fn spume_force_field_desc_init(
     abi_version: u32,
     desc_size: usize,
 ) -> SpumeStatus {
-    guard(|| {
-        let mut d = default_force_desc();
-        d.struct_size = desc_size;
-        init_versioned(desc, abi_version, desc_size, "force field desc", d)
-    })
+    guard(|| init_versioned(desc, abi_version, desc_size, "force field desc"))
 }
 
 /// Adds a force field. out_id may be NULL.
@@ -1341,11 +1421,7 @@ pub unsafe extern "C" fn spume_camera_desc_init(
     abi_version: u32,
     desc_size: usize,
 ) -> SpumeStatus {
-    guard(|| {
-        let mut d = default_camera_desc();
-        d.struct_size = desc_size;
-        init_versioned(camera, abi_version, desc_size, "camera", d)
-    })
+    guard(|| init_versioned(camera, abi_version, desc_size, "camera"))
 }
 
 /// Fills the matrices of an initialised camera desc for a perspective camera at eye looking at
@@ -1373,8 +1449,7 @@ pub unsafe extern "C" fn spume_camera_look_at(
             far_plane,
             [viewport_width, viewport_height],
         )?;
-        let out = req_mut(camera, "camera")?;
-        *out = SpumeCameraDesc {
+        let v = SpumeCameraDesc {
             struct_size: c.struct_size,
             matrix_layout: SPUME_MATRIX_LAYOUT_DEFAULT,
             clip_depth: SPUME_CLIP_DEPTH_NEG_ONE_TO_ONE,
@@ -1384,7 +1459,7 @@ pub unsafe extern "C" fn spume_camera_look_at(
             viewport_width,
             viewport_height,
         };
-        Ok(())
+        write_versioned(camera, &v, "camera")
     })
 }
 
@@ -1712,10 +1787,9 @@ pub unsafe extern "C" fn spume_sim_get_info(
     out: *mut SpumeSimInfo,
 ) -> SpumeStatus {
     let r = with_sim(sim, |s| {
-        let size = read_versioned(out as *const SpumeSimInfo, "info")?.struct_size;
+        let size = *req(out as *const usize, "out")?;
         let w = s.sim.water();
-        let o = req_mut(out, "out")?;
-        *o = SpumeSimInfo {
+        let v = SpumeSimInfo {
             struct_size: size,
             resolution: s.sim.resolution().map(|v| v as u32),
             domain_min: s.sim.desc().domain_min,
@@ -1725,7 +1799,7 @@ pub unsafe extern "C" fn spume_sim_get_info(
             particle_mass: w.particle_mass,
             worker_count: s.sim.worker_count() as u32,
         };
-        Ok(())
+        write_versioned(out, &v, "info")
     });
     finish(sim, r)
 }
@@ -1737,12 +1811,11 @@ pub unsafe extern "C" fn spume_sim_get_stats(
     out: *mut SpumeStats,
 ) -> SpumeStatus {
     let r = with_sim(sim, |s| {
-        let size = read_versioned(out as *const SpumeStats, "stats")?.struct_size;
+        let size = *req(out as *const usize, "out")?;
         let st = s.sim.stats();
         let w = &st.water;
         let t = &w.timings;
-        let o = req_mut(out, "out")?;
-        *o = SpumeStats {
+        let v = SpumeStats {
             struct_size: size,
             step: st.step,
             time: st.time,
@@ -1781,7 +1854,7 @@ pub unsafe extern "C" fn spume_sim_get_stats(
             ms_water: t.total_ms,
             ms_angular: st.foam.timings.angular_ms,
         };
-        Ok(())
+        write_versioned(out, &v, "stats")
     });
     finish(sim, r)
 }
@@ -1828,18 +1901,12 @@ mod tests {
     fn versioned_structs_are_checked() {
         let mut d = std::mem::MaybeUninit::<SpumeSimDesc>::zeroed();
         let size = std::mem::size_of::<SpumeSimDesc>();
-        assert_eq!(
-            unsafe { spume_sim_desc_init(d.as_mut_ptr(), 2, size) },
-            SPUME_ERR_ABI_MISMATCH
-        );
-        assert_eq!(
-            unsafe { spume_sim_desc_init(d.as_mut_ptr(), 1, size - 8) },
-            SPUME_ERR_ABI_MISMATCH
-        );
-        assert_eq!(
-            unsafe { spume_sim_desc_init(d.as_mut_ptr(), 1, size) },
-            SPUME_OK
-        );
+        let init = |d: &mut std::mem::MaybeUninit<SpumeSimDesc>, v, n| unsafe {
+            spume_sim_desc_init(d.as_mut_ptr(), v, n)
+        };
+        assert_eq!(init(&mut d, 2, size), SPUME_ERR_ABI_MISMATCH);
+        assert_eq!(init(&mut d, 1, 4), SPUME_ERR_ABI_MISMATCH);
+        assert_eq!(init(&mut d, 1, size), SPUME_OK);
         let mut desc = unsafe { d.assume_init() };
         assert_eq!(desc.max_substeps, 8);
         // A larger struct from a newer header is read up to our size.
@@ -1849,13 +1916,80 @@ mod tests {
         desc.domain_max = [0.25; 3];
         assert_eq!(unsafe { spume_sim_create(&desc, &mut out) }, SPUME_OK);
         unsafe { spume_sim_destroy(out) };
-        desc.struct_size = 16;
+        // Smaller than the published struct.
+        desc.struct_size = size - 8;
         assert_eq!(
             unsafe { spume_sim_create(&desc, &mut out) },
             SPUME_ERR_ABI_MISMATCH
         );
         assert!(out.is_null());
         assert!(last_error(std::ptr::null()).contains("struct_size"));
+    }
+
+    /// A later version of a struct: `b` appended after ABI 1 published `a`.
+    #[repr(C)]
+    #[derive(Clone, Copy, Debug, PartialEq)]
+    struct Later {
+        struct_size: usize,
+        a: u32,
+        b: f64,
+    }
+    impl Versioned for Later {
+        fn offsets() -> Vec<usize> {
+            vec![
+                0,
+                std::mem::offset_of!(Later, a),
+                std::mem::offset_of!(Later, b),
+            ]
+        }
+        fn defaults() -> Self {
+            Later {
+                struct_size: 0,
+                a: 1,
+                b: 2.5,
+            }
+        }
+        fn min_size() -> usize {
+            std::mem::offset_of!(Later, a) + 4
+        }
+    }
+
+    #[test]
+    fn an_older_smaller_struct_gets_defaults_for_the_fields_it_lacks() {
+        // An old caller's struct: struct_size and a only (12 bytes of data, 16 with padding).
+        #[repr(C)]
+        struct Old {
+            struct_size: usize,
+            a: u32,
+        }
+        let old = Old {
+            struct_size: std::mem::size_of::<Old>(),
+            a: 7,
+        };
+        let got = read_versioned(&old as *const Old as *const Later, "later")
+            .ok()
+            .unwrap();
+        assert_eq!((got.a, got.b), (7, 2.5), "a read, b defaulted");
+        // Writing back never goes past the caller's size.
+        let mut buf = [0xAAu8; 32];
+        buf[..8].copy_from_slice(&std::mem::size_of::<Old>().to_ne_bytes());
+        let v = Later {
+            struct_size: 16,
+            a: 9,
+            b: 1.0,
+        };
+        assert!(write_versioned(buf.as_mut_ptr() as *mut Later, &v, "later").is_ok());
+        assert_eq!(u32::from_ne_bytes(buf[8..12].try_into().unwrap()), 9);
+        assert!(
+            buf[16..].iter().all(|&x| x == 0xAA),
+            "wrote past struct_size"
+        );
+        // Below the first published size: refused.
+        let tiny = Old {
+            struct_size: 8,
+            a: 0,
+        };
+        assert!(read_versioned(&tiny as *const Old as *const Later, "later").is_err());
     }
 
     #[test]
