@@ -130,9 +130,8 @@ impl AngularStage {
             });
         }
         // Eq. 11 and Eq. 12.
-        let mut tau = vec![Vec3::zeros(); x.len()];
-        exec.chunks_mut(&mut tau, CHUNK, |s, c| {
-            for (o, t) in c.iter_mut().enumerate() {
+        exec.chunks_mut(l, CHUNK, |s, c| {
+            for (o, li) in c.iter_mut().enumerate() {
                 let i = s + o;
                 if !active(&x[i]) {
                     continue;
@@ -156,13 +155,10 @@ impl AngularStage {
                 if wsum > 0.0 {
                     // sum W r x (f - f_mean) = sum W r x f - (sum W r) x f_mean
                     let fmean = fsum / wsum;
-                    *t = (acc - rw.cross(&fmean)) / wsum;
+                    *li += (acc - rw.cross(&fmean)) / wsum * dt;
                 }
             }
         });
-        for (li, ti) in l.iter_mut().zip(&tau) {
-            *li += ti * dt;
-        }
         // Eq. 13.
         let inv_i = 1.0 / (p.inertia_k * frame.particle_mass * h * h);
         self.omega.resize(x.len(), Vec3::zeros());

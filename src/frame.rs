@@ -38,6 +38,9 @@ pub struct WaterFrame<'a> {
     pub gravity: Vec3,
     pub velocity_field: &'a dyn VelocityField,
     pub boundary: &'a dyn Boundary,
+    /// Per particle: may be seen by a camera outside the water (near air, a wall or a solid).
+    /// Empty = unknown: every particle is splatted.
+    pub near_surface: &'a [bool],
     /// The simulated box (m).
     pub domain_min: Vec3,
     pub domain_max: Vec3,

@@ -21,6 +21,19 @@ impl NeighborGrid {
     /// Bins `points` into cells of size `h` covering [lo, hi] (points outside are clamped in).
     /// Cells are enlarged when there would be many more cells than points (queries stay exact).
     pub fn build(exec: &Exec, points: &[Vec3], h: f32, lo: Vec3, hi: Vec3) -> Self {
+        Self::build_near(exec, points, h, lo, hi, None)
+    }
+
+    /// Like `build`, but only the points in cells within `radius` of one of `near` are indexed:
+    /// queries within `radius` - (one cell) of those points see every neighbour.
+    pub fn build_near(
+        exec: &Exec,
+        points: &[Vec3],
+        h: f32,
+        lo: Vec3,
+        hi: Vec3,
+        near: Option<(&[&[Vec3]], f32)>,
+    ) -> Self {
         let ext = hi - lo;
         let mut h = h;
         let cells = |h: f32| {
@@ -40,28 +53,61 @@ impl NeighborGrid {
             start: vec![0; n[0] * n[1] * n[2] + 1],
             items: vec![0; points.len()],
         };
+        let active = near.map(|(sets, r)| {
+            let mut m = vec![false; g.start.len() - 1];
+            for pts in sets {
+                g.mark(&mut m, pts, r);
+            }
+            m
+        });
         let mut keys = vec![0u32; points.len()];
         {
             let gr = &g;
+            let act = active.as_deref();
             exec.chunks_mut(&mut keys, CHUNK, |s, c| {
                 for (o, k) in c.iter_mut().enumerate() {
-                    *k = gr.cell_of(&points[s + o]) as u32;
+                    let cell = gr.cell_of(&points[s + o]);
+                    *k = match act {
+                        Some(a) if !a[cell] => u32::MAX,
+                        _ => cell as u32,
+                    };
                 }
             });
         }
         for &k in &keys {
-            g.start[k as usize + 1] += 1;
+            if k != u32::MAX {
+                g.start[k as usize + 1] += 1;
+            }
         }
         for c in 0..g.start.len() - 1 {
             g.start[c + 1] += g.start[c];
         }
+        g.items.truncate(g.start[g.start.len() - 1] as usize);
         let mut next = g.start.clone();
         for (i, &k) in keys.iter().enumerate() {
+            if k == u32::MAX {
+                continue;
+            }
             let slot = &mut next[k as usize];
             g.items[*slot as usize] = i as u32;
             *slot += 1;
         }
         g
+    }
+
+    fn mark(&self, m: &mut [bool], pts: &[Vec3], radius: f32) {
+        let reach = (radius * self.inv_h).ceil().max(1.0) as usize;
+        for p in pts {
+            let [i, j, k] = self.coords(p);
+            for kk in k.saturating_sub(reach)..(k + reach + 1).min(self.n[2]) {
+                for jj in j.saturating_sub(reach)..(j + reach + 1).min(self.n[1]) {
+                    let row = self.n[0] * (jj + self.n[1] * kk);
+                    for ii in i.saturating_sub(reach)..(i + reach + 1).min(self.n[0]) {
+                        m[row + ii] = true;
+                    }
+                }
+            }
+        }
     }
 
     #[inline]
@@ -90,18 +136,7 @@ impl NeighborGrid {
     /// Flags every cell within `radius` of any of `pts` (for working only where something is).
     pub fn cells_near(&self, pts: &[Vec3], radius: f32) -> Vec<bool> {
         let mut m = vec![false; self.start.len() - 1];
-        let reach = (radius * self.inv_h).ceil().max(1.0) as usize;
-        for p in pts {
-            let [i, j, k] = self.coords(p);
-            for kk in k.saturating_sub(reach)..(k + reach + 1).min(self.n[2]) {
-                for jj in j.saturating_sub(reach)..(j + reach + 1).min(self.n[1]) {
-                    let row = self.n[0] * (jj + self.n[1] * kk);
-                    for ii in i.saturating_sub(reach)..(i + reach + 1).min(self.n[0]) {
-                        m[row + ii] = true;
-                    }
-                }
-            }
-        }
+        self.mark(&mut m, pts, radius);
         m
     }
 

@@ -200,6 +200,21 @@ impl Drop for Exec {
     }
 }
 
+/// Keeps the elements whose `keep` flag is set, in order (an empty vector stays empty).
+pub fn retain_mask<T: Copy>(v: &mut Vec<T>, keep: &[bool]) {
+    if v.is_empty() {
+        return;
+    }
+    let mut n = 0;
+    for i in 0..v.len() {
+        if keep[i] {
+            v[n] = v[i];
+            n += 1;
+        }
+    }
+    v.truncate(n);
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -493,6 +493,11 @@ fn frame_of(w: &Flip, dt: f32) -> WaterFrame<'_> {
         gravity: w.gravity,
         velocity_field: &w.grid,
         boundary: w,
+        near_surface: if w.near_surface.len() == p.x.len() {
+            &w.near_surface
+        } else {
+            &[]
+        },
         domain_min: w.dims.origin,
         domain_max: w.dims.max_corner(),
     }

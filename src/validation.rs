@@ -165,6 +165,7 @@ pub fn run_wave(
             gravity: Vec3::zeros(),
             velocity_field: &field,
             boundary: &Open,
+            near_surface: &[],
             domain_min: lo,
             domain_max: hi,
         };

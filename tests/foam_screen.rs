@@ -348,3 +348,39 @@ fn foam_buffers_are_identical_for_one_and_two_workers() {
     assert!(bits(&fa.v) == bits(&fb.v), "foam velocities differ");
     assert_eq!(fa.kind, fb.kind);
 }
+
+#[test]
+fn skipping_deep_particles_leaves_the_maps_unchanged() {
+    // The water flags the particles within a few cells of air, walls and solids; the maps splat only
+    // those. The deep ones are always behind them: the maps must be bit-identical either way.
+    let mut sim = dam_break(2, DX);
+    let cam = Camera::new(front_camera()).unwrap();
+    let exec = spume::par::Exec::new(2).unwrap();
+    let mut skipped_any = 0;
+    for step in 0..60 {
+        sim.step(1.0 / 120.0).unwrap();
+        if step % 10 != 9 {
+            continue;
+        }
+        let hinted = sim.water();
+        let skipped = hinted.near_surface.iter().filter(|s| !**s).count();
+        let mut all = hinted;
+        all.near_surface = &[];
+        let (a, b) = (
+            spume::screen::maps::splat(&exec, &hinted, &cam, 2.0, hinted.particle_radius),
+            spume::screen::maps::splat(&exec, &all, &cam, 2.0, all.particle_radius),
+        );
+        println!("step {step}: skipped {skipped} of {}", hinted.len());
+        skipped_any += skipped;
+        let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        assert!(
+            bits(&a.depth) == bits(&b.depth),
+            "step {step}: depth map differs"
+        );
+        assert!(
+            bits(&a.accel) == bits(&b.accel),
+            "step {step}: acceleration map differs"
+        );
+    }
+    assert!(skipped_any > 0, "no particle was ever deep enough to skip");
+}

@@ -46,16 +46,7 @@ impl FoamSet {
         self.x.is_empty()
     }
     pub fn retain_mask(&mut self, keep: &[bool]) {
-        fn f<T: Copy>(v: &mut Vec<T>, keep: &[bool]) {
-            let mut n = 0;
-            for i in 0..v.len() {
-                if keep[i] {
-                    v[n] = v[i];
-                    n += 1;
-                }
-            }
-            v.truncate(n);
-        }
+        use crate::par::retain_mask as f;
         f(&mut self.x, keep);
         f(&mut self.v, keep);
         f(&mut self.life, keep);
@@ -166,12 +157,19 @@ impl FoamStage {
         let mut st = FoamStats::default();
         let mut tm = FoamTimings::default();
         let t0 = Instant::now();
-        let grid = NeighborGrid::build(
+        // Water indexed only around the foam (three cells: the kinds' count within one cell, the
+        // angular sums within one support of water within one cell of foam).
+        let mut near: Vec<&[crate::math::Vec3]> = vec![&self.set.x];
+        if let Some(b) = &self.baseline {
+            near.push(&b.x);
+        }
+        let grid = NeighborGrid::build_near(
             exec,
             frame.positions,
             frame.cell_size,
             frame.domain_min,
             frame.domain_max,
+            Some((&near, 3.0 * frame.cell_size)),
         );
         // Kinds from the water around each particle now, then each kind moves its own way.
         advect::classify(exec, &mut self.set, frame, &grid);

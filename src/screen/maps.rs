@@ -35,8 +35,15 @@ pub fn splat(
     let row0 = Vec3::new(p[(0, 0)], p[(0, 1)], p[(0, 2)]).norm();
     let mut proj = vec![Proj::default(); frame.len()];
     let xs = frame.positions;
+    // Particles deep inside the water cannot be the nearest surface: skip them when the water
+    // says which are near the surface.
+    let hint = frame.near_surface;
+    let use_hint = hint.len() == xs.len();
     exec.chunks_mut(&mut proj, CHUNK, |s, c| {
         for (o, out) in c.iter_mut().enumerate() {
+            if use_hint && !hint[s + o] {
+                continue;
+            }
             let x = &xs[s + o];
             let Some(sc) = cam.project(x) else { continue };
             let clip_w = if cam.is_perspective() {

@@ -74,6 +74,9 @@ pub struct WaterStats {
     pub timings: WaterTimings,
 }
 
+/// Depth (cells) of the layer under the surface that a camera may see (see `Flip::near_surface`).
+pub const SURFACE_CELLS: usize = 3;
+
 /// Cached solid geometry on the grid (recomputed when solids move or change).
 struct Geometry {
     open: [Vec<f32>; 3],
@@ -90,6 +93,9 @@ pub struct Flip {
     pub fields: Vec<(u32, ForceField)>,
     /// Grid velocity after the last projection, extrapolated.
     pub grid: Mac,
+    /// Per particle after the step: within `SURFACE_CELLS` cells of air, a wall or a solid (the
+    /// only particles a camera outside the water can see).
+    pub near_surface: Vec<bool>,
     grid_valid: bool,
     scratch: Mac,
     weight: [Vec<f32>; 3],
@@ -128,6 +134,7 @@ impl Flip {
             kills: Vec::new(),
             fields: Vec::new(),
             grid: Mac::new(dims),
+            near_surface: Vec::new(),
             grid_valid: false,
             scratch: Mac::new(dims),
             weight: [0, 1, 2].map(|a| vec![0.0; dims.faces(a)]),
@@ -478,11 +485,76 @@ impl Flip {
             })
             .into_iter()
             .fold(0.0f32, f32::max);
+        self.near_surface = self.surface_flags(exec);
         st.particles = self.p.len() as u32;
         self.steps += 1;
         tm.total_ms = ms(t_start);
         st.timings = tm;
         st
+    }
+
+    /// Flags the particles within `SURFACE_CELLS` cells (6-connected) of a cell without water, the
+    /// domain walls, or a face a solid covers.
+    fn surface_flags(&self, exec: &Exec) -> Vec<bool> {
+        let d = self.dims;
+        let n = d.n;
+        let counts = particles::count_per_cell(&d, &self.p.x);
+        let open = self.geometry.as_ref().map(|g| &g.open);
+        let strides = [1usize, n[0], n[0] * n[1]];
+        let mut near: Vec<bool> = vec![false; d.cells()];
+        exec.chunks_mut(&mut near, d.layer(), |s, c| {
+            for (o, v) in c.iter_mut().enumerate() {
+                let cell = s + o;
+                if counts[cell] == 0 {
+                    continue;
+                }
+                let ijk = d.ijk(cell);
+                let mut edge = false;
+                for a in 0..3 {
+                    if ijk[a] == 0 || ijk[a] + 1 == n[a] {
+                        edge = true;
+                        break;
+                    }
+                    if counts[cell - strides[a]] == 0 || counts[cell + strides[a]] == 0 {
+                        edge = true;
+                        break;
+                    }
+                    if let Some(open) = open {
+                        let f = d.face_n(a);
+                        let lo = ijk[0] + f[0] * (ijk[1] + f[1] * ijk[2]);
+                        let hi = lo + [1, f[0], f[0] * f[1]][a];
+                        if open[a][lo] < 1.0 || open[a][hi] < 1.0 {
+                            edge = true;
+                            break;
+                        }
+                    }
+                }
+                *v = edge;
+            }
+        });
+        for _ in 1..SURFACE_CELLS {
+            let prev = near.clone();
+            let pr = &prev;
+            exec.chunks_mut(&mut near, d.layer(), |s, c| {
+                for (o, v) in c.iter_mut().enumerate() {
+                    let cell = s + o;
+                    if *v || counts[cell] == 0 {
+                        continue;
+                    }
+                    // Not a boundary cell (those are flagged already), so all 6 neighbours exist.
+                    *v = (0..3).any(|a| pr[cell - strides[a]] || pr[cell + strides[a]]);
+                }
+            });
+        }
+        let mut flags = vec![false; self.p.len()];
+        let x = &self.p.x;
+        let nr = &near;
+        exec.chunks_mut(&mut flags, CHUNK, |s, c| {
+            for (o, f) in c.iter_mut().enumerate() {
+                *f = nr[d.cell_index_of(&x[s + o])];
+            }
+        });
+        flags
     }
 
     fn build_geometry(&self, exec: &Exec, at: &SolidsAt) -> Geometry {

@@ -47,19 +47,7 @@ impl Particles {
 
     /// Keeps the particles whose `keep` flag is set, in order.
     pub fn retain_mask(&mut self, keep: &[bool]) {
-        fn f<T: Copy>(v: &mut Vec<T>, keep: &[bool]) {
-            if v.is_empty() {
-                return;
-            }
-            let mut n = 0;
-            for i in 0..v.len() {
-                if keep[i] {
-                    v[n] = v[i];
-                    n += 1;
-                }
-            }
-            v.truncate(n);
-        }
+        use crate::par::retain_mask as f;
         f(&mut self.x, keep);
         f(&mut self.v, keep);
         f(&mut self.v_prev, keep);
