@@ -288,6 +288,9 @@ typedef struct SpumeSimDesc {
    * Weber numbers over which the spawn potential rises from 0 to 1. Defaults 20, 2000.
    */
   float weber_min;
+  /**
+   * Upper Weber number of the spawn clamp. Default 2000.
+   */
   float weber_max;
   /**
    * Lifespan of new foam (s). Default 3.
@@ -481,6 +484,9 @@ typedef struct SpumeCameraDesc {
    * Viewport in pixels.
    */
   uint32_t viewport_width;
+  /**
+   * Viewport height in pixels.
+   */
   uint32_t viewport_height;
 } SpumeCameraDesc;
 
@@ -490,8 +496,17 @@ typedef struct SpumeCameraDesc {
  * pointers are NULL when count is 0.
  */
 typedef struct SpumeFoamBuffer {
+  /**
+   * Number of foam particles.
+   */
   size_t count;
+  /**
+   * 3 floats per particle (m).
+   */
   const float *positions;
+  /**
+   * 3 floats per particle (m/s).
+   */
   const float *velocities;
   /**
    * Remaining lifespan (s).
@@ -519,12 +534,33 @@ typedef struct SpumeFoamBuffer {
  * One foam particle, interleaved, for spume_sim_copy_foam (48 bytes).
  */
 typedef struct SpumeFoamParticle {
+  /**
+   * Position (m).
+   */
   float position[3];
+  /**
+   * Velocity (m/s).
+   */
   float velocity[3];
+  /**
+   * Remaining lifespan (s).
+   */
   float lifetime;
+  /**
+   * SPUME_FOAM_KIND_*.
+   */
   uint32_t kind;
+  /**
+   * |omega| of the water around it (rad/s).
+   */
   float angular_speed;
+  /**
+   * Zero; keeps the record 48 bytes.
+   */
   uint32_t reserved;
+  /**
+   * Stable id.
+   */
   uint64_t id;
 } SpumeFoamParticle;
 
@@ -533,7 +569,13 @@ typedef struct SpumeFoamParticle {
  * the top). Depth is +infinity where no water is seen.
  */
 typedef struct SpumeScreenMap {
+  /**
+   * Map nodes across.
+   */
   uint32_t width;
+  /**
+   * Map nodes down.
+   */
   uint32_t height;
   /**
    * Pixels per map node (the projective spacing h).
@@ -545,8 +587,17 @@ typedef struct SpumeScreenMap {
  * Borrowed view of the water particles, with the same rules as SpumeFoamBuffer.
  */
 typedef struct SpumeWaterBuffer {
+  /**
+   * Number of water particles.
+   */
   size_t count;
+  /**
+   * 3 floats per particle (m).
+   */
   const float *positions;
+  /**
+   * 3 floats per particle (m/s).
+   */
   const float *velocities;
   /**
    * Angular velocity per particle (Eq. 13, rad/s); NULL when the angular stage is off
@@ -557,6 +608,9 @@ typedef struct SpumeWaterBuffer {
    * Stable ids, unique over the simulation's life.
    */
   const uint64_t *ids;
+  /**
+   * Changes at every step.
+   */
   uint64_t generation;
 } SpumeWaterBuffer;
 
@@ -565,21 +619,33 @@ typedef struct SpumeWaterBuffer {
  * cells) and the size of a water particle. Set struct_size = sizeof(SpumeSimInfo) first.
  */
 typedef struct SpumeSimInfo {
+  /**
+   * sizeof(SpumeSimInfo) as the caller compiled it (SPUME_SIM_INFO_INIT).
+   */
   size_t struct_size;
   /**
    * Cells along x, y, z.
    */
   uint32_t resolution[3];
+  /**
+   * Lower corner of the domain (m).
+   */
   float domain_min[3];
   /**
    * Upper corner after rounding up to whole cells (m).
    */
   float domain_max[3];
+  /**
+   * Grid cell size (m).
+   */
   float cell_size;
   /**
    * Radius (m) and mass (kg) of one water particle.
    */
   float particle_radius;
+  /**
+   * Mass of one water particle (kg).
+   */
   float particle_mass;
   /**
    * Worker threads in use (1 = the caller's thread only).
@@ -592,6 +658,9 @@ typedef struct SpumeSimInfo {
  * spume_sim_get_stats.
  */
 typedef struct SpumeStats {
+  /**
+   * sizeof(SpumeStats) as the caller compiled it (SPUME_STATS_INIT).
+   */
   size_t struct_size;
   /**
    * Steps taken so far.
@@ -601,7 +670,13 @@ typedef struct SpumeStats {
    * Simulated time (s).
    */
   double time;
+  /**
+   * Water particles after the step.
+   */
   uint32_t water_count;
+  /**
+   * Foam particles after the step.
+   */
   uint32_t foam_count;
   /**
    * Foam particles born in the last step.
@@ -611,6 +686,9 @@ typedef struct SpumeStats {
    * Foam particles dissolved in the last step.
    */
   uint32_t foam_dissolved;
+  /**
+   * Substeps the step took.
+   */
   uint32_t substeps;
   /**
    * Largest CFL number a substep ran at.
@@ -628,13 +706,25 @@ typedef struct SpumeStats {
    * Worst final relative residual of the pressure solves.
    */
   double pressure_residual;
+  /**
+   * 1 when every pressure solve reached pressure_tolerance.
+   */
   uint32_t pressure_converged;
   /**
    * Water particles emitted, killed, added and removed by reseeding in the last step.
    */
   uint32_t water_emitted;
+  /**
+   * Water removed by kill regions.
+   */
   uint32_t water_killed;
+  /**
+   * Water added by reseeding.
+   */
   uint32_t water_reseeded;
+  /**
+   * Water removed by thinning over-full cells.
+   */
   uint32_t water_thinned;
   /**
    * Water particles not created because max_water_particles was reached.
@@ -648,22 +738,58 @@ typedef struct SpumeStats {
    * Milliseconds of the last step, in all (water and foam) and per stage.
    */
   float ms_total;
+  /**
+   * Counting sort of the water by cell.
+   */
   float ms_sort;
+  /**
+   * Particle-to-grid transfer.
+   */
   float ms_transfer;
+  /**
+   * Forces, level set, pressure solve.
+   */
   float ms_pressure;
+  /**
+   * Velocity extrapolation.
+   */
   float ms_extrapolate;
+  /**
+   * Grid-to-particle transfer and advection.
+   */
   float ms_advect;
+  /**
+   * Solid geometry on the grid.
+   */
   float ms_solids;
+  /**
+   * Emitters, kill regions, reseeding, separation.
+   */
   float ms_sources;
   /**
    * Foam stages: screen maps (Eq. 1-5), curvature flow (Eq. 9), candidates and marching squares
    * (Eq. 6, 10), spawning (Eq. 7-8), advection, dissolution.
    */
   float ms_maps;
+  /**
+   * Curvature flow (Eq. 9).
+   */
   float ms_curvature;
+  /**
+   * Candidates and marching squares (Eq. 6, 10).
+   */
   float ms_candidates;
+  /**
+   * Spawning (Eq. 7-8).
+   */
   float ms_spawn;
+  /**
+   * Foam advection per kind.
+   */
   float ms_foam_advect;
+  /**
+   * Dissolution.
+   */
   float ms_dissolve;
   /**
    * Foam spawns refused because max_foam_particles was reached.
@@ -677,6 +803,9 @@ typedef struct SpumeStats {
    * The water's share of ms_total, and the angular stage's (Eq. 11-15).
    */
   float ms_water;
+  /**
+   * The angular stage (Eq. 11-15).
+   */
   float ms_angular;
 } SpumeStats;
 

@@ -172,6 +172,7 @@ pub struct SpumeSimDesc {
     pub spawn_rate: f32,
     /// Weber numbers over which the spawn potential rises from 0 to 1. Defaults 20, 2000.
     pub weber_min: f32,
+    /// Upper Weber number of the spawn clamp. Default 2000.
     pub weber_max: f32,
     /// Lifespan of new foam (s). Default 3.
     pub foam_lifetime: f32,
@@ -215,6 +216,7 @@ pub struct SpumeCameraDesc {
     pub projection: [f32; 16],
     /// Viewport in pixels.
     pub viewport_width: u32,
+    /// Viewport height in pixels.
     pub viewport_height: u32,
 }
 
@@ -278,8 +280,11 @@ pub struct SpumeForceFieldDesc {
 #[repr(C)]
 #[derive(Clone, Copy)]
 pub struct SpumeFoamBuffer {
+    /// Number of foam particles.
     pub count: usize,
+    /// 3 floats per particle (m).
     pub positions: *const f32,
+    /// 3 floats per particle (m/s).
     pub velocities: *const f32,
     /// Remaining lifespan (s).
     pub lifetimes: *const f32,
@@ -297,14 +302,18 @@ pub struct SpumeFoamBuffer {
 #[repr(C)]
 #[derive(Clone, Copy)]
 pub struct SpumeWaterBuffer {
+    /// Number of water particles.
     pub count: usize,
+    /// 3 floats per particle (m).
     pub positions: *const f32,
+    /// 3 floats per particle (m/s).
     pub velocities: *const f32,
     /// Angular velocity per particle (Eq. 13, rad/s); NULL when the angular stage is off
     /// (angular_momentum = 0 and no comparison mode) or before the first step.
     pub angular_velocities: *const f32,
     /// Stable ids, unique over the simulation's life.
     pub ids: *const u64,
+    /// Changes at every step.
     pub generation: u64,
 }
 
@@ -312,12 +321,19 @@ pub struct SpumeWaterBuffer {
 #[repr(C)]
 #[derive(Clone, Copy, Default)]
 pub struct SpumeFoamParticle {
+    /// Position (m).
     pub position: [f32; 3],
+    /// Velocity (m/s).
     pub velocity: [f32; 3],
+    /// Remaining lifespan (s).
     pub lifetime: f32,
+    /// SPUME_FOAM_KIND_*.
     pub kind: u32,
+    /// |omega| of the water around it (rad/s).
     pub angular_speed: f32,
+    /// Zero; keeps the record 48 bytes.
     pub reserved: u32,
+    /// Stable id.
     pub id: u64,
 }
 
@@ -326,17 +342,21 @@ pub struct SpumeFoamParticle {
 #[repr(C)]
 #[derive(Clone, Copy, Default)]
 pub struct SpumeStats {
+    /// sizeof(SpumeStats) as the caller compiled it (SPUME_STATS_INIT).
     pub struct_size: usize,
     /// Steps taken so far.
     pub step: u64,
     /// Simulated time (s).
     pub time: f64,
+    /// Water particles after the step.
     pub water_count: u32,
+    /// Foam particles after the step.
     pub foam_count: u32,
     /// Foam particles born in the last step.
     pub foam_spawned: u32,
     /// Foam particles dissolved in the last step.
     pub foam_dissolved: u32,
+    /// Substeps the step took.
     pub substeps: u32,
     /// Largest CFL number a substep ran at.
     pub cfl: f32,
@@ -346,11 +366,15 @@ pub struct SpumeStats {
     pub pressure_iterations: u32,
     /// Worst final relative residual of the pressure solves.
     pub pressure_residual: f64,
+    /// 1 when every pressure solve reached pressure_tolerance.
     pub pressure_converged: u32,
     /// Water particles emitted, killed, added and removed by reseeding in the last step.
     pub water_emitted: u32,
+    /// Water removed by kill regions.
     pub water_killed: u32,
+    /// Water added by reseeding.
     pub water_reseeded: u32,
+    /// Water removed by thinning over-full cells.
     pub water_thinned: u32,
     /// Water particles not created because max_water_particles was reached.
     pub water_refused: u32,
@@ -358,20 +382,32 @@ pub struct SpumeStats {
     pub max_speed: f32,
     /// Milliseconds of the last step, in all (water and foam) and per stage.
     pub ms_total: f32,
+    /// Counting sort of the water by cell.
     pub ms_sort: f32,
+    /// Particle-to-grid transfer.
     pub ms_transfer: f32,
+    /// Forces, level set, pressure solve.
     pub ms_pressure: f32,
+    /// Velocity extrapolation.
     pub ms_extrapolate: f32,
+    /// Grid-to-particle transfer and advection.
     pub ms_advect: f32,
+    /// Solid geometry on the grid.
     pub ms_solids: f32,
+    /// Emitters, kill regions, reseeding, separation.
     pub ms_sources: f32,
     /// Foam stages: screen maps (Eq. 1-5), curvature flow (Eq. 9), candidates and marching squares
     /// (Eq. 6, 10), spawning (Eq. 7-8), advection, dissolution.
     pub ms_maps: f32,
+    /// Curvature flow (Eq. 9).
     pub ms_curvature: f32,
+    /// Candidates and marching squares (Eq. 6, 10).
     pub ms_candidates: f32,
+    /// Spawning (Eq. 7-8).
     pub ms_spawn: f32,
+    /// Foam advection per kind.
     pub ms_foam_advect: f32,
+    /// Dissolution.
     pub ms_dissolve: f32,
     /// Foam spawns refused because max_foam_particles was reached.
     pub foam_refused: u32,
@@ -379,6 +415,7 @@ pub struct SpumeStats {
     pub foam_by_kind: [u32; 4],
     /// The water's share of ms_total, and the angular stage's (Eq. 11-15).
     pub ms_water: f32,
+    /// The angular stage (Eq. 11-15).
     pub ms_angular: f32,
 }
 
@@ -1660,7 +1697,9 @@ pub const SPUME_SCREEN_MAP_CANDIDATES: u32 = 3;
 #[repr(C)]
 #[derive(Clone, Copy)]
 pub struct SpumeScreenMap {
+    /// Map nodes across.
     pub width: u32,
+    /// Map nodes down.
     pub height: u32,
     /// Pixels per map node (the projective spacing h).
     pub spacing: f32,
@@ -1766,15 +1805,19 @@ pub unsafe extern "C" fn spume_sim_get_water_buffer(
 #[repr(C)]
 #[derive(Clone, Copy, Default)]
 pub struct SpumeSimInfo {
+    /// sizeof(SpumeSimInfo) as the caller compiled it (SPUME_SIM_INFO_INIT).
     pub struct_size: usize,
     /// Cells along x, y, z.
     pub resolution: [u32; 3],
+    /// Lower corner of the domain (m).
     pub domain_min: [f32; 3],
     /// Upper corner after rounding up to whole cells (m).
     pub domain_max: [f32; 3],
+    /// Grid cell size (m).
     pub cell_size: f32,
     /// Radius (m) and mass (kg) of one water particle.
     pub particle_radius: f32,
+    /// Mass of one water particle (kg).
     pub particle_mass: f32,
     /// Worker threads in use (1 = the caller's thread only).
     pub worker_count: u32,
