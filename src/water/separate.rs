@@ -1,4 +1,4 @@
-//! Particle separation: in over-full cells, neighbours closer than the rest spacing are pushed apart
+//! Particle separation: in cells a quarter over the target density, neighbours closer than the rest spacing are pushed apart
 //! (a Jacobi pass of position-based separation, mirrored at the domain walls), which keeps FLIP
 //! particles from clumping. Surface cells are left alone so the free surface does not inflate.
 //! Velocities are not changed.
@@ -46,8 +46,9 @@ pub fn separate(
             let c = cell_of[i] as usize;
             let [ci, cj, ck] = dims.ijk(c);
             let (a, b, e) = (ci as i64, cj as i64, ck as i64);
-            // Only over-full cells are spread (elsewhere the reseeding keeps the density).
-            if idx.count(c) <= ppc
+            // Only cells more than a quarter over the target density are spread (counts a particle
+            // or two off are noise; the reseeding keeps the density elsewhere).
+            if idx.count(c) <= ppc + ppc / 4
                 || count(a - 1, b, e) == 0
                 || count(a + 1, b, e) == 0
                 || count(a, b - 1, e) == 0
