@@ -78,18 +78,6 @@ impl Exec {
         }
     }
 
-    /// Runs two closures, in parallel when there are workers.
-    pub fn join<A: Send, B: Send>(
-        &self,
-        a: impl FnOnce() -> A + Send,
-        b: impl FnOnce() -> B + Send,
-    ) -> (A, B) {
-        match &self.pool {
-            Some(p) => p.install(|| rayon::join(a, b)),
-            None => (a(), b()),
-        }
-    }
-
     /// `f(start, chunk)` over `data` cut into chunks of `chunk` elements.
     pub fn chunks_mut<T: Send>(
         &self,

@@ -2,33 +2,15 @@
 //! Angular momentum (the paper's Sec. 3.2): water untouched, stable at alpha = 10 and 100, and a
 //! measurable effect on foam in a stirred tank.
 
-use spume::math::camera::{look_at, Camera};
 use spume::math::{Isometry3, UnitQuaternion, Vec3};
 use spume::{EmitterDesc, EmitterShape, SimDesc, Simulation};
 
+mod common;
+
 fn dam_break(angular: bool) -> Simulation {
-    let mut d = SimDesc {
-        domain_max: [1.0, 0.5, 0.25],
-        cell_size: 1.0 / 32.0,
-        worker_count: 2,
-        ..Default::default()
-    };
+    let mut d = common::desc(2, 1.0 / 32.0);
     d.foam.angular_momentum = angular;
-    let mut sim = Simulation::new(d).unwrap();
-    sim.add_fluid_box([0.0, 0.0, 0.0], [0.3, 0.4, 0.25], [0.0; 3])
-        .unwrap();
-    let cam = look_at(
-        Vec3::new(0.5, 0.45, 1.6),
-        Vec3::new(0.5, 0.15, 0.125),
-        Vec3::y(),
-        0.8,
-        0.05,
-        10.0,
-        [400, 300],
-    )
-    .unwrap();
-    sim.set_camera(Camera::new(cam).unwrap());
-    sim
+    common::dam_break(d)
 }
 
 #[test]
@@ -81,17 +63,12 @@ fn rotating_emitter(alpha: f32, steps: usize) -> (f32, bool, usize) {
             enabled: true,
         })
         .unwrap();
-    let cam = look_at(
-        Vec3::new(0.25, 0.6, 1.1),
-        Vec3::new(0.25, 0.15, 0.25),
-        Vec3::y(),
+    sim.set_camera(common::camera(
+        [0.25, 0.6, 1.1],
+        [0.25, 0.15, 0.25],
         0.9,
-        0.05,
-        10.0,
         [320, 240],
-    )
-    .unwrap();
-    sim.set_camera(Camera::new(cam).unwrap());
+    ));
     let (mut worst, mut finite, mut most) = (0.0f32, true, 0);
     for i in 0..steps {
         let a = 4.0 * (i + 1) as f32 / 60.0;
@@ -196,17 +173,12 @@ fn stirred_tank_foam_turns_with_the_waters_rotation() {
         .unwrap();
     sim.place_solid(paddle, Isometry3::translation(c.x, c.y, c.z))
         .unwrap();
-    let cam = look_at(
-        Vec3::new(0.25, 1.0, 0.8),
-        Vec3::new(0.25, 0.2, 0.25),
-        Vec3::y(),
+    sim.set_camera(common::camera(
+        [0.25, 1.0, 0.8],
+        [0.25, 0.2, 0.25],
         0.9,
-        0.05,
-        10.0,
         [320, 240],
-    )
-    .unwrap();
-    sim.set_camera(Camera::new(cam).unwrap());
+    ));
     // Vorticity-aligned motion: the foam's rotation about its water neighbours (Eq. 14's omega_pf)
     // along the direction of their angular velocity, kernel-weighted, averaged over the foam.
     let aligned = |sim: &Simulation, x: &[Vec3], v: &[Vec3], kinds: &[u32]| -> Option<f64> {

@@ -1,41 +1,16 @@
 //! Foam from screen space (the paper's Sec. 3.1) against what a user must be able to rely on.
 
-use spume::math::camera::{look_at, Camera, CameraDesc, ClipDepth};
+use spume::math::camera::{Camera, CameraDesc, ClipDepth};
 use spume::math::{Matrix4, Vec3};
-use spume::{MatrixLayout, SimDesc, Simulation};
+use spume::{MatrixLayout, Simulation};
 
 const DX: f32 = 1.0 / 32.0;
 
-fn desc(workers: u32, dx: f32) -> SimDesc {
-    SimDesc {
-        domain_max: [1.0, 0.5, 0.25],
-        cell_size: dx,
-        worker_count: workers,
-        seed: 3,
-        ..Default::default()
-    }
-}
-
-/// Looks at the middle of the 1 x 0.5 x 0.25 m box from the front (+z), a little above.
-fn front_camera() -> CameraDesc {
-    look_at(
-        Vec3::new(0.5, 0.45, 1.6),
-        Vec3::new(0.5, 0.15, 0.125),
-        Vec3::y(),
-        0.8,
-        0.05,
-        10.0,
-        [400, 300],
-    )
-    .unwrap()
-}
+mod common;
+use common::{desc, front_camera};
 
 fn dam_break(workers: u32, dx: f32) -> Simulation {
-    let mut sim = Simulation::new(desc(workers, dx)).unwrap();
-    sim.add_fluid_box([0.0, 0.0, 0.0], [0.3, 0.4, 0.25], [0.0; 3])
-        .unwrap();
-    sim.set_camera(Camera::new(front_camera()).unwrap());
-    sim
+    common::dam_break(desc(workers, dx))
 }
 
 /// Steps and returns the (id, position) of every foam particle born in each step.
@@ -128,16 +103,7 @@ fn dam_break_foam_is_born_where_the_camera_sees_water() {
 fn camera_decides_where_foam_is_born() {
     // Looking away from the water: nothing.
     let mut sim = dam_break(2, DX);
-    let away = look_at(
-        Vec3::new(0.5, 0.3, 1.6),
-        Vec3::new(0.5, 0.3, 3.0),
-        Vec3::y(),
-        0.8,
-        0.05,
-        10.0,
-        [400, 300],
-    )
-    .unwrap();
+    let away = common::camera_desc([0.5, 0.3, 1.6], [0.5, 0.3, 3.0], 0.8, [400, 300]);
     sim.set_camera(Camera::new(away).unwrap());
     let mut spawned = 0;
     for _ in 0..60 {
@@ -147,16 +113,12 @@ fn camera_decides_where_foam_is_born() {
     // A camera that sees only the left half vs only the right half of the box.
     let mean_x = |target_x: f32| {
         let mut sim = dam_break(2, DX);
-        let cam = look_at(
-            Vec3::new(target_x, 0.3, 0.9),
-            Vec3::new(target_x, 0.1, 0.125),
-            Vec3::y(),
+        let cam = common::camera_desc(
+            [target_x, 0.3, 0.9],
+            [target_x, 0.1, 0.125],
             0.5,
-            0.05,
-            10.0,
             [400, 300],
-        )
-        .unwrap();
+        );
         sim.set_camera(Camera::new(cam).unwrap());
         let born = run(&mut sim, 90, 1.0 / 120.0);
         assert!(

@@ -6,10 +6,6 @@ pub mod candidates;
 pub mod curvature;
 pub mod maps;
 
-use crate::frame::WaterFrame;
-use crate::math::camera::Camera;
-use crate::par::Exec;
-
 /// Which map a debugging view shows.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum MapKind {
@@ -73,12 +69,4 @@ impl ScreenMaps {
     pub fn index(&self, i: usize, j: usize) -> usize {
         i + self.nx * j
     }
-}
-
-/// Builds all maps for one frame of water seen by `camera`.
-pub fn build(exec: &Exec, frame: &WaterFrame, camera: &Camera, p: &ScreenParams) -> ScreenMaps {
-    let mut m = maps::splat(exec, frame, camera, p.spacing, p.radius);
-    m.curvature = curvature::curvature_flow(exec, &mut m, camera, p.curvature_iterations, p.radius);
-    m.candidates = candidates::classify(&m, p);
-    m
 }

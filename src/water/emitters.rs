@@ -107,17 +107,6 @@ pub struct Emitter {
 }
 
 impl EmitterShape {
-    fn volume(&self) -> f32 {
-        match *self {
-            EmitterShape::Box { half_extents: h } => 8.0 * h.x * h.y * h.z,
-            EmitterShape::Sphere { radius } => 4.0 / 3.0 * std::f32::consts::PI * radius.powi(3),
-            EmitterShape::Cylinder {
-                radius,
-                half_height,
-            } => std::f32::consts::PI * radius * radius * 2.0 * half_height,
-        }
-    }
-
     /// A point uniformly distributed in the shape from three uniforms (rejection-free).
     fn sample(&self, u: [f32; 3]) -> Vec3 {
         match *self {
@@ -176,16 +165,6 @@ impl Emitter {
             out.push((x, v));
         }
         out
-    }
-
-    /// Expected number of particles per second (for budgeting and docs).
-    pub fn particles_per_second(&self, particle_volume: f32) -> f32 {
-        self.desc.rate / particle_volume
-    }
-
-    /// Volume of the source shape (m^3).
-    pub fn shape_volume(&self) -> f32 {
-        self.desc.shape.volume()
     }
 }
 

@@ -111,7 +111,6 @@ pub struct Flip {
     max_iterations: u32,
     max_cfl: f32,
     max_substeps: u32,
-    pub max_dt: f32,
     seed: u64,
     pub capacity: usize,
     reseed: bool,
@@ -150,7 +149,6 @@ impl Flip {
             max_iterations: desc.max_pressure_iterations,
             max_cfl: desc.max_cfl,
             max_substeps: desc.max_substeps,
-            max_dt: desc.max_dt,
             seed: desc.seed,
             capacity: desc.max_water_particles as usize,
             reseed: desc.reseed,
@@ -247,9 +245,6 @@ impl Flip {
         for x in pts {
             self.p.push(x, velocity, self.next_id, self.apic);
             self.next_id += 1;
-        }
-        if self.apic {
-            // no affine motion in a uniformly moving box
         }
         Ok(n)
     }
@@ -406,9 +401,9 @@ impl Flip {
             st.pressure_residual = st.pressure_residual.max(ps.residual);
             st.pressure_converged &= ps.converged;
             st.fluid_cells = ps.unknowns;
-            st.divergence = st
-                .divergence
-                .max(relative_divergence(&self.dims, &self.grid, geom, &fluid));
+            st.divergence = st.divergence.max(relative_divergence(
+                exec, &self.dims, &self.grid, geom, &fluid,
+            ));
             tm.pressure_ms += ms(t0);
 
             let t0 = Instant::now();
@@ -666,24 +661,30 @@ fn push_out(at: &SolidsAt, lo: Vec3, hi: Vec3, dx: f32, x: &mut Vec3, v: &mut Ve
 }
 
 /// max |outflow| / max |u| over liquid cells (the outflow is dx times the divergence).
-fn relative_divergence(dims: &Dims, u: &Mac, g: &Geometry, fluid: &[bool]) -> f64 {
-    let mut dmax = 0.0f64;
-    let mut umax = 0.0f64;
-    for c in 0..dims.cells() {
-        if !fluid[c] {
-            continue;
+fn relative_divergence(exec: &Exec, dims: &Dims, u: &Mac, g: &Geometry, fluid: &[bool]) -> f64 {
+    // Per z layer (max is order-independent), then combined.
+    let parts = exec.map_ranges(dims.cells(), dims.layer(), |r| {
+        let (mut dmax, mut umax) = (0.0f64, 0.0f64);
+        for c in r {
+            if !fluid[c] {
+                continue;
+            }
+            let [i, j, k] = dims.ijk(c);
+            dmax = dmax.max(pressure::outflow(dims, u, &g.open, &g.solid_vel, i, j, k).abs());
+            for a in 0..3 {
+                let f = dims.face_n(a);
+                let lo = i + f[0] * (j + f[1] * k);
+                let hi = lo + [1, f[0], f[0] * f[1]][a];
+                umax = umax
+                    .max((u.c[a][lo] as f64).abs())
+                    .max((u.c[a][hi] as f64).abs());
+            }
         }
-        let [i, j, k] = dims.ijk(c);
-        dmax = dmax.max(pressure::outflow(dims, u, &g.open, &g.solid_vel, i, j, k).abs());
-        for a in 0..3 {
-            let f = dims.face_n(a);
-            let lo = i + f[0] * (j + f[1] * k);
-            let hi = lo + [1, f[0], f[0] * f[1]][a];
-            umax = umax
-                .max((u.c[a][lo] as f64).abs())
-                .max((u.c[a][hi] as f64).abs());
-        }
-    }
+        (dmax, umax)
+    });
+    let (dmax, umax) = parts
+        .into_iter()
+        .fold((0.0f64, 0.0f64), |(a, b), (c, d)| (a.max(c), b.max(d)));
     if umax > 0.0 {
         dmax / umax
     } else {
