@@ -2,15 +2,15 @@
 //! test) and gives the shared library its SONAME.
 
 fn main() {
-    // cbindgen reads the whole crate (any pub const can reach the header), so watch all of src.
-    println!("cargo:rerun-if-changed=src");
+    // Only the C ABI module is read: nothing outside src/ffi can leak into the header.
+    println!("cargo:rerun-if-changed=src/ffi");
     println!("cargo:rerun-if-changed=cbindgen.toml");
     let dir = std::env::var("CARGO_MANIFEST_DIR").expect("CARGO_MANIFEST_DIR");
     let out = std::env::var("OUT_DIR").expect("OUT_DIR");
     let config =
         cbindgen::Config::from_file(format!("{dir}/cbindgen.toml")).expect("cbindgen.toml");
     cbindgen::Builder::new()
-        .with_crate(&dir)
+        .with_src(format!("{dir}/src/ffi/mod.rs"))
         .with_config(config)
         .generate()
         .expect("cbindgen could not generate the header")

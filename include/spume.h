@@ -898,6 +898,18 @@ SpumeStatus spume_sim_desc_init(struct SpumeSimDesc *desc, uint32_t abi_version,
 SpumeStatus spume_sim_create(const struct SpumeSimDesc *desc, struct SpumeSim **out_sim);
 
 /**
+ * Creates a simulation from a scene file (TOML; see the README's "Scene files"): its domain,
+ * water, solids (spinning and keyframed ones move by themselves as you step), emitters, force
+ * fields, camera and foam parameters. `size` names one of the file's [size.NAME] tables
+ * ("preview", "paper", ...) or is NULL for the base values. The file's [run] settings are for the
+ * `spume` command: step with your own dt. Errors name the file, line and field. *out_sim is set on
+ * success and NULL on failure.
+ */
+SpumeStatus spume_sim_create_from_scene_file(const char *path,
+                                             const char *size,
+                                             struct SpumeSim **out_sim);
+
+/**
  * Destroys a simulation and joins its worker threads. NULL is fine. Works on a poisoned handle.
  */
 void spume_sim_destroy(struct SpumeSim *sim);

@@ -27,12 +27,15 @@ pub mod error;
 pub mod ffi;
 pub mod foam;
 pub mod frame;
+pub mod io;
 pub mod math;
 pub mod neighbors;
 pub mod par;
 pub mod render;
+pub mod scene;
 pub mod screen;
 pub mod sim;
+pub mod stats;
 pub mod validation;
 pub mod water;
 

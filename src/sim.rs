@@ -5,7 +5,7 @@ use crate::error::{check_finite, Error, Result};
 use crate::foam::{FoamSet, FoamStage, FoamStats};
 use crate::frame::WaterFrame;
 use crate::math::camera::Camera;
-use crate::math::motion::{matrix_from_slice, rigid_from_matrix, MatrixLayout, Motion};
+use crate::math::motion::{matrix_from_slice, rigid_from_matrix, MatrixLayout, Motion, Track};
 use crate::math::{Isometry3, Vec3};
 use crate::par::Exec;
 use crate::screen::ScreenMaps;
@@ -52,6 +52,14 @@ pub struct Simulation {
     next_object: u32,
     camera: Option<Camera>,
     foam: FoamStage,
+    /// Scripted motions (scene files), applied at the start of every step.
+    tracks: Vec<(Animated, Track)>,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Animated {
+    Solid(SolidId),
+    Emitter(EmitterId),
 }
 
 fn vec3(what: &str, v: impl Into<Vec3>) -> Result<Vec3> {
@@ -92,6 +100,7 @@ impl Simulation {
             next_object: 1,
             camera: None,
             foam: FoamStage::default(),
+            tracks: Vec::new(),
         })
     }
 
@@ -145,6 +154,28 @@ impl Simulation {
             )));
         }
         let t_start = std::time::Instant::now();
+        let t_end = (self.water.time + dt as f64) as f32;
+        let mut solids_moved = false;
+        for (what, track) in &self.tracks {
+            let iso = track.at(t_end);
+            match *what {
+                Animated::Solid(id) => {
+                    if let Some(s) = self.water.solids.iter_mut().find(|s| s.id == id.0) {
+                        s.motion.target = iso;
+                        solids_moved = true;
+                    }
+                }
+                Animated::Emitter(id) => {
+                    if let Some(e) = self.water.emitters.iter_mut().find(|e| e.id == id.0) {
+                        e.motion.target = iso;
+                        e.desc.transform = iso;
+                    }
+                }
+            }
+        }
+        if solids_moved {
+            self.water.invalidate_geometry();
+        }
         let exec = &self.exec;
         let water = &mut self.water;
         let ws = exec.install(|| water.step(exec, dt));
@@ -160,6 +191,22 @@ impl Simulation {
         );
         exec.install(|| foam.step(exec, &frame, &mut l, cam, fp, seed, dt));
         self.water.p.aux = l;
+        // Outflow takes the foam with the water.
+        if !self.water.kills.is_empty() {
+            let kills = &self.water.kills;
+            let sets = std::iter::once(&mut self.foam.set).chain(self.foam.baseline.as_mut());
+            for set in sets {
+                let keep: Vec<bool> = set
+                    .x
+                    .iter()
+                    .map(|x| !kills.iter().any(|k| k.contains(x)))
+                    .collect();
+                if keep.iter().any(|k| !k) {
+                    set.retain_mask(&keep);
+                }
+            }
+            self.foam.stats.count = self.foam.set.len() as u32;
+        }
         self.stats = StepStats {
             step: self.water.steps,
             time: self.water.time,
@@ -291,7 +338,31 @@ impl Simulation {
                 id.0
             )));
         }
+        self.tracks.retain(|(w, _)| *w != Animated::Solid(id));
         self.water.invalidate_geometry();
+        Ok(())
+    }
+
+    /// Moves a solid by a script from now on: it is placed at `track.at(now)` at once, then every step
+    /// sweeps it to `track.at(end of step)`. Replaces any transform the host sets.
+    pub fn animate_solid(&mut self, id: SolidId, track: Track) -> Result<()> {
+        track.validate()?;
+        let now = track.at(self.water.time as f32);
+        self.place_solid(id, now)?;
+        self.tracks.retain(|(w, _)| *w != Animated::Solid(id));
+        self.tracks.push((Animated::Solid(id), track));
+        Ok(())
+    }
+
+    /// Moves an emitter by a script from now on (see `animate_solid`).
+    pub fn animate_emitter(&mut self, id: EmitterId, track: Track) -> Result<()> {
+        track.validate()?;
+        let now = track.at(self.water.time as f32);
+        let e = self.emitter_mut(id)?;
+        e.motion = Motion::fixed(now);
+        e.desc.transform = now;
+        self.tracks.retain(|(w, _)| *w != Animated::Emitter(id));
+        self.tracks.push((Animated::Emitter(id), track));
         Ok(())
     }
 
@@ -345,6 +416,7 @@ impl Simulation {
     pub fn remove_emitter(&mut self, id: EmitterId) -> Result<()> {
         self.emitter_mut(id)?;
         self.water.emitters.retain(|e| e.id != id.0);
+        self.tracks.retain(|(w, _)| *w != Animated::Emitter(id));
         Ok(())
     }
 
@@ -465,6 +537,11 @@ impl Simulation {
     /// The camera the foam is found from (the host's, set every frame it moves).
     pub fn set_camera(&mut self, camera: Camera) {
         self.camera = Some(camera);
+    }
+
+    /// No camera: no new foam is found (the foam there is still advected and dissolves).
+    pub fn clear_camera(&mut self) {
+        self.camera = None;
     }
 
     pub fn camera(&self) -> Option<&Camera> {

@@ -240,3 +240,39 @@ fn stirred_tank_foam_turns_with_the_waters_rotation() {
         "with {with} vs without {without}"
     );
 }
+
+#[test]
+fn comparison_sets_are_born_identical_then_differ() {
+    // The paper's Fig. 15: one simulation carries two foam sets, spawned together (same ids,
+    // positions and velocities at birth) and advected with and without Eq. 15.
+    let mut d = common::desc(2, 1.0 / 32.0);
+    d.foam.compare_baseline = true;
+    let mut sim = common::dam_break(d);
+    let mut seen = std::collections::HashSet::new();
+    let (mut born, mut max_apart) = (0usize, 0.0f32);
+    for _ in 0..60 {
+        sim.step(1.0 / 120.0).unwrap();
+        let (f, b) = (sim.foam(), sim.baseline_foam().expect("comparison mode on"));
+        let at: std::collections::HashMap<u64, usize> =
+            b.id.iter().enumerate().map(|(i, id)| (*id, i)).collect();
+        for i in 0..f.len() {
+            let Some(&j) = at.get(&f.id[i]) else { continue };
+            if seen.insert(f.id[i]) {
+                // Born this step: exactly the same state in both sets.
+                assert_eq!(f.x[i], b.x[j], "born at the same place");
+                assert_eq!(f.v[i], b.v[j], "born with the same velocity");
+                assert_eq!(f.kind[i], b.kind[j]);
+                born += 1;
+            } else {
+                max_apart = max_apart.max((f.x[i] - b.x[j]).norm());
+            }
+        }
+    }
+    assert!(born > 100, "foam was born ({born})");
+    // Then they part: by more than a tenth of a cell (3 mm) within half a second.
+    assert!(
+        max_apart > 0.1 / 32.0,
+        "the two sets stayed together ({max_apart} m)"
+    );
+    println!("{born} foam particles born in both sets; they part by up to {max_apart:.4} m");
+}

@@ -100,7 +100,9 @@ fn cpp_binding_test_program_passes() {
     );
     let out = run(
         // Without cargo's LD_LIBRARY_PATH, which the loader searches before the rpath (stale copies).
-        Command::new(&exe).env_remove("LD_LIBRARY_PATH"),
+        Command::new(&exe)
+            .env_remove("LD_LIBRARY_PATH")
+            .env("SPUME_SOURCE_DIR", root()),
         "could not run the compiled C++ test",
     );
     println!("{}", show(&out));

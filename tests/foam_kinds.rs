@@ -175,3 +175,17 @@ fn foam_dissolves_on_still_water_and_lives_longer_on_moving_water() {
         "foam on water moving at 1 m/s dissolved before {t} s"
     );
 }
+
+#[test]
+fn outflow_takes_the_foam_with_the_water() {
+    // A kill box removes water entering it; foam there goes too, foam elsewhere stays.
+    let mut s = sim([1.0, 0.5, 0.5], 1.0 / 16.0);
+    s.add_kill_box([0.0, 0.0, 0.0], [0.2, 0.5, 0.5]).unwrap();
+    let gone = s.add_foam([0.1, 0.3, 0.25], [0.0; 3]).unwrap();
+    let kept = s.add_foam([0.6, 0.3, 0.25], [0.0; 3]).unwrap();
+    s.step(1.0 / 120.0).unwrap();
+    let ids = &s.foam().id;
+    assert!(!ids.contains(&gone), "foam in the outflow is removed");
+    assert!(ids.contains(&kept), "foam outside stays");
+    assert_eq!(s.stats().foam.count as usize, s.foam().len());
+}

@@ -357,6 +357,13 @@ public:
         d.log_user_data = log_.get();
         create(d);
     }
+    /// Creates a simulation from a scene file (TOML); size names a [size.NAME] table or is null.
+    /// Throws spume::Error whose message names the file, line and field.
+    static Simulation from_scene_file(const std::string& path, const char* size = nullptr) {
+        SpumeSim* s = nullptr;
+        detail::check(spume_sim_create_from_scene_file(path.c_str(), size, &s), nullptr);
+        return Simulation(s);
+    }
     /// Destroys the simulation.
     ~Simulation() { spume_sim_destroy(sim_); }
     Simulation(const Simulation&) = delete;
@@ -522,6 +529,7 @@ public:
     }
 
 private:
+    explicit Simulation(SpumeSim* s) noexcept : sim_(s) {}
     void create(const SpumeSimDesc& d) {
         SpumeSim* s = nullptr;
         detail::check(spume_sim_create(&d, &s), nullptr);

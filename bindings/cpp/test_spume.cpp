@@ -240,6 +240,22 @@ void run() {
                  [&] { other.screen_map(SPUME_SCREEN_MAP_DEPTH); });
     other = std::move(moved);
     expect(other.stats().step == 22, "move assignment");
+
+    // Scene files: the preset copies in scenes/ load; a missing file throws with its name.
+    const char* root = std::getenv("SPUME_SOURCE_DIR");
+    if (root) {
+        spume::Simulation scene = spume::Simulation::from_scene_file(
+            std::string(root) + "/scenes/dam-break.toml", "tiny");
+        scene.step(1.0f / 60.0f);
+        expect(scene.stats().step == 1, "a simulation made from a scene file steps");
+    }
+    try {
+        spume::Simulation::from_scene_file("/nonexistent/scene.toml");
+        expect(false, "a missing scene file throws");
+    } catch (const spume::Error& e) {
+        expect(std::string(e.what()).find("/nonexistent/scene.toml") != std::string::npos,
+               "the error names the file");
+    }
 }
 
 }  // namespace

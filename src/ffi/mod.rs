@@ -986,6 +986,55 @@ pub unsafe extern "C" fn spume_sim_create(
     })
 }
 
+fn c_str_arg<'a>(p: *const c_char, name: &str) -> Call<&'a str> {
+    if p.is_null() {
+        return Err(fail(SPUME_ERR_NULL_ARGUMENT, format!("{name} is NULL")));
+    }
+    // SAFETY: non-null; the header documents a NUL-terminated string.
+    let c = unsafe { std::ffi::CStr::from_ptr(p) };
+    c.to_str()
+        .map_err(|_| fail(SPUME_ERR_INVALID_ARGUMENT, format!("{name} is not UTF-8")))
+}
+
+/// Creates a simulation from a scene file (TOML; see the README's "Scene files"): its domain,
+/// water, solids (spinning and keyframed ones move by themselves as you step), emitters, force
+/// fields, camera and foam parameters. `size` names one of the file's [size.NAME] tables
+/// ("preview", "paper", ...) or is NULL for the base values. The file's [run] settings are for the
+/// `spume` command: step with your own dt. Errors name the file, line and field. *out_sim is set on
+/// success and NULL on failure.
+#[no_mangle]
+pub unsafe extern "C" fn spume_sim_create_from_scene_file(
+    path: *const c_char,
+    size: *const c_char,
+    out_sim: *mut *mut SpumeSim,
+) -> SpumeStatus {
+    if !out_sim.is_null() {
+        // SAFETY: non-null out pointer given by the caller.
+        unsafe { *out_sim = std::ptr::null_mut() };
+    }
+    guard(|| {
+        let out = req_mut(out_sim, "out_sim")?;
+        let path = c_str_arg(path, "path")?;
+        let size = if size.is_null() {
+            None
+        } else {
+            Some(c_str_arg(size, "size")?)
+        };
+        let scene = crate::scene::Scene::from_file(path)?;
+        let built = scene.build(size)?;
+        let h = Box::new(SpumeSim {
+            sim: built.sim,
+            poisoned: Cell::new(false),
+            last_error: RefCell::new(CString::default()),
+            generation: 1,
+            log: None,
+            log_user: std::ptr::null_mut(),
+        });
+        *out = Box::into_raw(h);
+        Ok(())
+    })
+}
+
 /// Destroys a simulation and joins its worker threads. NULL is fine. Works on a poisoned handle.
 #[no_mangle]
 pub unsafe extern "C" fn spume_sim_destroy(sim: *mut SpumeSim) {

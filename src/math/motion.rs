@@ -120,6 +120,103 @@ impl Motion {
     }
 }
 
+/// A scripted rigid motion over time (scene files): a spin about a pivot, or keyframes.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Track {
+    /// `base`, then turned about `axis` through `pivot` at `rate` rad/s from time `start`.
+    Spin {
+        base: Isometry3<f32>,
+        pivot: Vec3,
+        axis: Vec3,
+        rate: f32,
+        start: f32,
+    },
+    /// World-from-local transforms at increasing times; lerp/slerp between, held at the ends.
+    Keys(Vec<(f32, Isometry3<f32>)>),
+}
+
+impl Track {
+    /// Checks the track; the message names the bad part.
+    pub fn validate(&self) -> Result<()> {
+        match self {
+            Track::Spin {
+                base,
+                pivot,
+                axis,
+                rate,
+                start,
+            } => {
+                let ok = base.translation.vector.iter().all(|v| v.is_finite())
+                    && base.rotation.coords.iter().all(|v| v.is_finite())
+                    && pivot.iter().all(|v| v.is_finite())
+                    && axis.iter().all(|v| v.is_finite())
+                    && rate.is_finite()
+                    && start.is_finite();
+                if !ok {
+                    return Err(Error::invalid("spin values must be finite"));
+                }
+                if axis.norm() < 1e-6 {
+                    return Err(Error::invalid("spin axis must not be zero"));
+                }
+                Ok(())
+            }
+            Track::Keys(keys) => {
+                if keys.is_empty() {
+                    return Err(Error::invalid("keyframes: need at least one key"));
+                }
+                for (i, (t, iso)) in keys.iter().enumerate() {
+                    let ok = t.is_finite()
+                        && iso.translation.vector.iter().all(|v| v.is_finite())
+                        && iso.rotation.coords.iter().all(|v| v.is_finite());
+                    if !ok {
+                        return Err(Error::invalid(format!(
+                            "keyframe {i}: values must be finite"
+                        )));
+                    }
+                    if i > 0 && *t <= keys[i - 1].0 {
+                        return Err(Error::invalid(format!(
+                            "keyframe {i}: time {t} s must be after the previous key's {} s",
+                            keys[i - 1].0
+                        )));
+                    }
+                }
+                Ok(())
+            }
+        }
+    }
+
+    /// World from local at time `t` (s).
+    pub fn at(&self, t: f32) -> Isometry3<f32> {
+        match self {
+            Track::Spin {
+                base,
+                pivot,
+                axis,
+                rate,
+                start,
+            } => {
+                let angle = rate * (t - start).max(0.0);
+                let r =
+                    UnitQuaternion::from_axis_angle(&nalgebra::Unit::new_normalize(*axis), angle);
+                let about = Isometry3::from_parts(Translation3::from(*pivot), r)
+                    * Translation3::from(-*pivot);
+                about * base
+            }
+            Track::Keys(keys) => {
+                let i = keys.partition_point(|(k, _)| *k <= t);
+                if i == 0 {
+                    return keys[0].1;
+                }
+                if i == keys.len() {
+                    return keys[i - 1].1;
+                }
+                let ((t0, a), (t1, b)) = (keys[i - 1], keys[i]);
+                Motion { prev: a, target: b }.at((t - t0) / (t1 - t0))
+            }
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

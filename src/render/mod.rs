@@ -1,6 +1,8 @@
 //! Image writing: the screen maps as false-colour PNGs (the paper's Fig. 1 and Fig. 4: blue low,
 //! red high; black where no water is seen).
 
+pub mod preview;
+
 use crate::error::{Error, ErrorKind, Result};
 use crate::screen::{MapKind, ScreenMaps};
 use std::path::Path;

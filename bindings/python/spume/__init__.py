@@ -368,6 +368,8 @@ _last_error = _fn("spume_last_error", _sz, _sim_p, ctypes.c_char_p, _sz)
 _sim_desc_init = _fn("spume_sim_desc_init", _u32, _P(SimDesc), _u32, _sz)
 _sim_create = _fn("spume_sim_create", _u32, _P(SimDesc), _P(ctypes.c_void_p))
 _sim_destroy = _fn("spume_sim_destroy", None, _sim_p)
+_sim_create_from_scene_file = _fn("spume_sim_create_from_scene_file", _u32, ctypes.c_char_p,
+                                  ctypes.c_char_p, _P(ctypes.c_void_p))
 _add_fluid_box = _fn("spume_sim_add_fluid_box", _u32, _sim_p, _pf, _pf, _pf)
 _add_solid_box = _fn("spume_sim_add_solid_box", _u32, _sim_p, _pf, _pf, _pu32)
 _add_solid_sphere = _fn("spume_sim_add_solid_sphere", _u32, _sim_p, _pf, _flt, _pu32)
@@ -791,6 +793,23 @@ class Simulation:
         handle = ctypes.c_void_p()
         _check(_sim_create(ctypes.byref(desc), ctypes.byref(handle)))
         self._handle = handle
+
+    @classmethod
+    def from_scene_file(cls, path, size=None):
+        """Creates a simulation from a scene file (TOML); size names a [size.NAME] table or is None.
+        SpumeError's message names the file, line and field."""
+        self = cls.__new__(cls)
+        self._handle = None
+        self._mutations = 0
+        self._log = None
+        self._lock = threading.RLock()
+        self.desc = None
+        handle = ctypes.c_void_p()
+        _check(_sim_create_from_scene_file(
+            os.fsencode(path), None if size is None else size.encode("utf-8"),
+            ctypes.byref(handle)))
+        self._handle = handle
+        return self
 
     # -- lifetime
 

@@ -322,6 +322,27 @@ class TestDamBreak(Errors):
         self.assertTrue(sim.closed)
 
 
+class TestSceneFile(Errors):
+    def test_scene_file_loads_and_errors_name_the_line(self):
+        root = os.path.normpath(os.path.join(HERE, "..", "..", ".."))
+        sim = spume.Simulation.from_scene_file(os.path.join(root, "scenes", "dam-break.toml"), "tiny")
+        try:
+            sim.step(DT)
+        finally:
+            sim.close()
+        d = tempfile.mkdtemp()
+        try:
+            bad = os.path.join(d, "bad.toml")
+            with open(bad, "w") as f:
+                f.write("[sim]\nresolution = 16\n[foam]\nalpah = 1.0\n")
+            e = self.assertSpumeError(spume.ERR_INVALID_ARGUMENT,
+                                      spume.Simulation.from_scene_file, bad)
+            self.assertIn("bad.toml:4:", e.message)
+            self.assertIn("alpah", e.message)
+        finally:
+            shutil.rmtree(d)
+
+
 class TestLifetime(unittest.TestCase):
     def test_context_manager_and_close(self):
         with small_sim() as sim:

@@ -1,0 +1,17 @@
+#!/bin/sh
+# Regenerates docs/<preset>.png with the spume command at preview size: the last frame of each run,
+# side by side with and without the angular method for Fig. 10-13 ((a) | (b)), the U corridor
+# coloured by angular speed (Fig. 14).
+# Usage: sh docs/make_images.sh   (from the repository root; about 15 minutes on 2 cores)
+set -e
+cargo build --release --bin spume
+for p in rotating-emitter two-boxes tornado; do
+  ./target/release/spume run "$p" --preview --png --compare --out "out/docs/$p" 2>&1 | tail -1
+  last=$(ls out/docs/$p/compare_*.png | tail -1)
+  cp "$last" "docs/$p.png"
+done
+for p in u-corridor dam-break still-tank; do
+  ./target/release/spume run "$p" --preview --png --out "out/docs/$p" 2>&1 | tail -1
+  last=$(ls out/docs/$p/frame_*.png | tail -1)
+  cp "$last" "docs/$p.png"
+done

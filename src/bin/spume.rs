@@ -1,0 +1,455 @@
+//! `spume`: run the paper's scenes or a scene file, writing preview images, PLY particles and
+//! per-frame stats; list the presets; benchmark.
+
+use indicatif::{ProgressBar, ProgressStyle};
+use spume::render::preview::{render_frame, ColorMode, FrameStyle, Image};
+use spume::scene::{presets, Scene};
+use spume::screen::MapKind;
+use spume::{Error, Simulation, StepStats};
+use std::io::{IsTerminal, Write};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::Instant;
+
+const USAGE: &str = "\
+usage:
+  spume run <preset | scene.toml> [--preview | --paper | --size NAME] [--frames N] [--fps F]
+            [--out DIR] [--png] [--ply] [--maps] [--compare] [--color plain|angular|comparison]
+            [--threads N]
+  spume scenes                  list the presets
+  spume bench [--steps N] [--preset NAME] [--size NAME] [--threads N]
+
+run writes into DIR (default out/<scene>): frame_NNNN.png, water_NNNN.ply, foam_NNNN.ply and
+stats.jsonl; --png/--ply/--maps choose which (default: --png --ply); --compare also carries the
+foam without the angular method (foam_baseline_NNNN.ply, compare_NNNN.png: with | without).
+Ctrl-C finishes the current frame and stops; every file written is complete.";
+
+struct Args {
+    rest: Vec<String>,
+}
+
+impl Args {
+    fn flag(&mut self, name: &str) -> bool {
+        let before = self.rest.len();
+        self.rest.retain(|a| a != name);
+        before != self.rest.len()
+    }
+    fn value(&mut self, name: &str) -> Result<Option<String>, String> {
+        match self.rest.iter().position(|a| a == name) {
+            None => Ok(None),
+            Some(i) => {
+                if i + 1 >= self.rest.len() {
+                    return Err(format!("{name} needs a value"));
+                }
+                let v = self.rest.remove(i + 1);
+                self.rest.remove(i);
+                Ok(Some(v))
+            }
+        }
+    }
+    fn parsed<T: std::str::FromStr>(&mut self, name: &str) -> Result<Option<T>, String> {
+        match self.value(name)? {
+            None => Ok(None),
+            Some(v) => v
+                .parse()
+                .map(Some)
+                .map_err(|_| format!("{name}: cannot read `{v}` as a number")),
+        }
+    }
+    fn done(self) -> Result<(), String> {
+        match self.rest.first() {
+            None => Ok(()),
+            Some(a) if a.starts_with('-') => Err(format!("unknown option `{a}`")),
+            Some(a) => Err(format!("unexpected argument `{a}`")),
+        }
+    }
+}
+
+fn main() {
+    let mut argv: Vec<String> = std::env::args().skip(1).collect();
+    if argv.is_empty() || argv[0] == "-h" || argv[0] == "--help" || argv[0] == "help" {
+        println!("{USAGE}");
+        return;
+    }
+    let cmd = argv.remove(0);
+    let args = Args { rest: argv };
+    let r = match cmd.as_str() {
+        "run" => run(args),
+        "scenes" => scenes(args),
+        "bench" => bench(args),
+        other => Err(format!("unknown command `{other}`\n{USAGE}")),
+    };
+    match r {
+        Ok(code) => std::process::exit(code),
+        Err(msg) => {
+            eprintln!("spume: {msg}");
+            std::process::exit(2);
+        }
+    }
+}
+
+fn scenes(args: Args) -> Result<i32, String> {
+    args.done()?;
+    for p in presets::LIST {
+        println!("{:<18}{}", p.name, p.summary);
+    }
+    println!(
+        "\nrun one: spume run <name> --preview --out out/<name>   (sizes: tiny, preview, paper)"
+    );
+    Ok(0)
+}
+
+fn size_arg(args: &mut Args) -> Result<Option<String>, String> {
+    let mut size = args.value("--size")?;
+    for (flag, name) in [
+        ("--preview", "preview"),
+        ("--paper", "paper"),
+        ("--tiny", "tiny"),
+    ] {
+        if args.flag(flag) {
+            if size.is_some() {
+                return Err("give one size: --preview, --paper or --size NAME".into());
+            }
+            size = Some(name.into());
+        }
+    }
+    Ok(size)
+}
+
+fn e2s(e: Error) -> String {
+    e.message
+}
+
+/// Writes a file through `<path>.tmp` and a rename, so an interrupted run leaves no half file.
+fn atomic(path: &Path, write: impl FnOnce(&Path) -> spume::Result<()>) -> Result<(), String> {
+    let tmp = path.with_extension(format!(
+        "{}.tmp",
+        path.extension().and_then(|e| e.to_str()).unwrap_or("")
+    ));
+    write(&tmp).map_err(e2s)?;
+    std::fs::rename(&tmp, path).map_err(|e| format!("cannot write {}: {e}", path.display()))
+}
+
+struct Outputs {
+    png: bool,
+    ply: bool,
+    maps: bool,
+}
+
+fn run(mut args: Args) -> Result<i32, String> {
+    let size_given = size_arg(&mut args)?;
+    let frames: Option<u32> = args.parsed("--frames")?;
+    let fps: Option<f32> = args.parsed("--fps")?;
+    let threads: Option<u32> = args.parsed("--threads")?;
+    let out = args.value("--out")?;
+    let color = args.value("--color")?;
+    let compare = args.flag("--compare");
+    let (mut png, mut ply, maps) = (args.flag("--png"), args.flag("--ply"), args.flag("--maps"));
+    if !png && !ply && !maps {
+        png = true;
+        ply = true;
+    }
+    let outputs = Outputs { png, ply, maps };
+    if args.rest.is_empty() {
+        return Err(format!("run needs a preset or a scene file\n{USAGE}"));
+    }
+    let what = args.rest.remove(0);
+    args.done()?;
+
+    let scene = Scene::load(&what).map_err(e2s)?;
+    // --preview is the default where the scene defines it.
+    let size = size_given.or_else(|| {
+        scene
+            .sizes()
+            .contains(&"preview")
+            .then(|| "preview".to_string())
+    });
+    let mut scene_built = scene
+        .build_with(size.as_deref(), threads, compare)
+        .map_err(e2s)?;
+    let mut run = scene_built.run.clone();
+    if let Some(f) = frames {
+        run.frames = f;
+    }
+    if let Some(f) = fps {
+        if !(f.is_finite() && f > 0.0) {
+            return Err(format!("--fps must be > 0, got {f}"));
+        }
+        run.fps = f;
+    }
+    let mode: ColorMode = match color {
+        Some(c) => c.parse().map_err(e2s)?,
+        None if compare => ColorMode::Comparison,
+        None => run.color.parse().map_err(e2s)?,
+    };
+    let out = PathBuf::from(out.unwrap_or_else(|| format!("out/{}", scene.name())));
+    std::fs::create_dir_all(&out).map_err(|e| format!("cannot create {}: {e}", out.display()))?;
+    if outputs.maps {
+        std::fs::create_dir_all(out.join("maps"))
+            .map_err(|e| format!("cannot create {}/maps: {e}", out.display()))?;
+    }
+    std::fs::write(out.join("scene.toml"), scene.source())
+        .map_err(|e| format!("cannot write {}/scene.toml: {e}", out.display()))?;
+
+    let stop = Arc::new(AtomicBool::new(false));
+    {
+        let stop = stop.clone();
+        // A second Ctrl-C stops at once.
+        let _ = ctrlc::set_handler(move || {
+            if stop.swap(true, Ordering::SeqCst) {
+                std::process::exit(130);
+            }
+        });
+    }
+
+    let sim = &mut scene_built.sim;
+    let frame_time = 1.0 / run.fps;
+    let steps_per_frame = (frame_time / run.dt - 1e-4).ceil().max(1.0) as u32;
+    let dt = frame_time / steps_per_frame as f32;
+    eprintln!(
+        "{}: size {}, grid {:?}, {} water particles, {} frames of {} steps (dt {:.4} s), {} workers -> {}",
+        scene.name(),
+        size.as_deref().unwrap_or("base"),
+        sim.resolution(),
+        sim.water_count(),
+        run.frames,
+        steps_per_frame,
+        dt,
+        sim.worker_count(),
+        out.display()
+    );
+    let mut stats_file = std::fs::File::create(out.join("stats.jsonl"))
+        .map_err(|e| format!("cannot write {}/stats.jsonl: {e}", out.display()))?;
+    let tty = std::io::stderr().is_terminal();
+    let bar = if tty {
+        let b = ProgressBar::new(run.frames as u64);
+        b.set_style(
+            ProgressStyle::with_template(
+                "{elapsed_precise} [{bar:30}] frame {pos}/{len}  ETA {eta}  {msg}",
+            )
+            .unwrap_or_else(|_| ProgressStyle::default_bar())
+            .progress_chars("=> "),
+        );
+        b
+    } else {
+        ProgressBar::hidden()
+    };
+    let t_run = Instant::now();
+    let mut written = 0;
+    for frame in 1..=run.frames {
+        let t_frame = Instant::now();
+        let mut steps: Vec<StepStats> = Vec::with_capacity(steps_per_frame as usize);
+        for _ in 0..steps_per_frame {
+            steps.push(*sim.step(dt).map_err(e2s)?);
+        }
+        write_frame(sim, &out, frame, &outputs, mode)?;
+        let wall = t_frame.elapsed().as_secs_f64();
+        writeln!(stats_file, "{}", stats_line(sim, frame, &steps, wall))
+            .and_then(|_| stats_file.flush())
+            .map_err(|e| format!("cannot write stats.jsonl: {e}"))?;
+        written = frame;
+        let msg = format!(
+            "water {}  foam {}  {:.2} s/frame",
+            sim.water_count(),
+            sim.foam().len(),
+            wall
+        );
+        if tty {
+            bar.set_position(frame as u64);
+            bar.set_message(msg);
+        } else if frame == run.frames || frame % (run.frames / 10).max(1) == 0 {
+            let left = t_run.elapsed().as_secs_f64() / frame as f64 * (run.frames - frame) as f64;
+            eprintln!("frame {frame}/{}  {msg}  ETA {left:.0} s", run.frames);
+        }
+        if stop.load(Ordering::SeqCst) {
+            break;
+        }
+    }
+    bar.finish_and_clear();
+    let total = t_run.elapsed().as_secs_f64();
+    eprintln!(
+        "{} frames in {:.1} s ({:.2} s/frame), peak RSS {:.0} MB, {} foam particles at the end",
+        written,
+        total,
+        total / written.max(1) as f64,
+        spume::stats::peak_rss_mb(),
+        sim.foam().len()
+    );
+    if written < run.frames {
+        eprintln!(
+            "interrupted: frames 1..={written} are complete in {}",
+            out.display()
+        );
+        return Ok(130);
+    }
+    Ok(0)
+}
+
+fn write_frame(
+    sim: &Simulation,
+    out: &Path,
+    frame: u32,
+    o: &Outputs,
+    mode: ColorMode,
+) -> Result<(), String> {
+    let water = sim.water();
+    if o.ply {
+        let omega = sim.water_angular_velocities();
+        let speeds: Vec<f32> = omega.iter().map(|w| w.norm()).collect();
+        // The PLY writer goes through a .tmp file and a rename itself.
+        spume::io::ply::write_water_ply(
+            &out.join(format!("water_{frame:04}.ply")),
+            water.positions,
+            water.velocities,
+            &speeds,
+            water.ids,
+        )
+        .map_err(e2s)?;
+        spume::io::ply::write_foam_ply(&out.join(format!("foam_{frame:04}.ply")), sim.foam())
+            .map_err(e2s)?;
+        if let Some(b) = sim.baseline_foam() {
+            spume::io::ply::write_foam_ply(&out.join(format!("foam_baseline_{frame:04}.ply")), b)
+                .map_err(e2s)?;
+        }
+    }
+    if o.png {
+        if let Some(cam) = sim.camera() {
+            let style = FrameStyle {
+                mode,
+                ..Default::default()
+            };
+            let img = render_frame(
+                cam,
+                water.positions,
+                sim.foam(),
+                sim.baseline_foam(),
+                &style,
+            );
+            atomic(&out.join(format!("frame_{frame:04}.png")), |p| {
+                img.write_png(p)
+            })?;
+            if let Some(b) = sim.baseline_foam() {
+                // Fig. 10-13 (a) | (b): the same frame with and without the method.
+                let plain = FrameStyle {
+                    mode: if mode == ColorMode::Comparison {
+                        ColorMode::Plain
+                    } else {
+                        mode
+                    },
+                    ..Default::default()
+                };
+                let with = render_frame(cam, water.positions, sim.foam(), None, &plain);
+                let without = render_frame(cam, water.positions, b, None, &plain);
+                let both = Image::side_by_side(&with, &without, 4);
+                atomic(&out.join(format!("compare_{frame:04}.png")), |p| {
+                    both.write_png(p)
+                })?;
+            }
+        }
+    }
+    if o.maps {
+        if let Some(maps) = sim.screen_maps() {
+            for (kind, name) in [
+                (MapKind::Depth, "depth"),
+                (MapKind::Acceleration, "acceleration"),
+                (MapKind::Curvature, "curvature"),
+                (MapKind::Candidates, "candidates"),
+            ] {
+                atomic(&out.join(format!("maps/{name}_{frame:04}.png")), |p| {
+                    spume::render::write_map_png(maps, kind, p)
+                })?;
+            }
+        }
+    }
+    Ok(())
+}
+
+fn stats_line(sim: &Simulation, frame: u32, steps: &[StepStats], wall_s: f64) -> String {
+    let last = steps.last().copied().unwrap_or_default();
+    let sum = |f: &dyn Fn(&StepStats) -> f32| steps.iter().map(f).sum::<f32>();
+    let f = &last.foam;
+    format!(
+        concat!(
+            "{{\"frame\":{},\"time\":{:.6},\"steps\":{},\"wall_s\":{:.4},\"water\":{},\"foam\":{},",
+            "\"foam_baseline\":{},\"by_kind\":[{},{},{},{}],\"spawned\":{},\"dissolved\":{},",
+            "\"step_ms\":{:.3},\"water_ms\":{:.3},\"angular_ms\":{:.3},\"max_substeps\":{},",
+            "\"max_pressure_iterations\":{},\"max_cfl\":{:.3},\"max_speed\":{:.4}}}"
+        ),
+        frame,
+        sim.time(),
+        last.step,
+        wall_s,
+        sim.water_count(),
+        sim.foam().len(),
+        sim.baseline_foam().map_or(0, |b| b.len()),
+        f.by_kind[0],
+        f.by_kind[1],
+        f.by_kind[2],
+        f.by_kind[3],
+        steps.iter().map(|s| s.foam.spawned as u64).sum::<u64>(),
+        steps.iter().map(|s| s.foam.dissolved as u64).sum::<u64>(),
+        sum(&|s| s.total_ms),
+        sum(&|s| s.water.timings.total_ms),
+        sum(&|s| s.foam.timings.angular_ms),
+        steps.iter().map(|s| s.water.substeps).max().unwrap_or(0),
+        steps
+            .iter()
+            .map(|s| s.water.pressure_iterations)
+            .max()
+            .unwrap_or(0),
+        steps.iter().map(|s| s.water.cfl).fold(0.0f32, f32::max),
+        steps
+            .iter()
+            .map(|s| s.water.max_speed)
+            .fold(0.0f32, f32::max),
+    )
+}
+
+fn bench(mut args: Args) -> Result<i32, String> {
+    let steps: usize = args.parsed("--steps")?.unwrap_or(60);
+    let threads: Option<u32> = args.parsed("--threads")?;
+    let preset = args.value("--preset")?.unwrap_or_else(|| "tornado".into());
+    let size = size_arg(&mut args)?.unwrap_or_else(|| "preview".into());
+    args.done()?;
+    if steps < 10 {
+        return Err("--steps must be at least 10 (the first 5 are not timed)".into());
+    }
+    let runs = [("db128", None), (preset.as_str(), Some(size.as_str()))];
+    for (name, sz) in runs {
+        let scene = Scene::load(name).map_err(e2s)?;
+        let built = scene
+            .build_with(sz, Some(threads.unwrap_or(2)), false)
+            .map_err(e2s)?;
+        let mut sim = built.sim;
+        let dt = built.run.dt;
+        println!(
+            "{name} ({}): grid {:?}, {} water particles, {} workers, dt {dt} s, {steps} steps",
+            sz.unwrap_or("base"),
+            sim.resolution(),
+            sim.water_count(),
+            sim.worker_count()
+        );
+        let mut rows = Vec::with_capacity(steps);
+        let mut walls = Vec::with_capacity(steps);
+        for _ in 0..steps {
+            let t = Instant::now();
+            rows.push(*sim.step(dt).map_err(e2s)?);
+            walls.push(t.elapsed().as_secs_f64());
+        }
+        let timed = &rows[5..];
+        println!(
+            "  median s/step            {:.4}",
+            spume::stats::median(walls[5..].to_vec())
+        );
+        for (stage, ms) in spume::stats::stage_medians(timed) {
+            println!("  {stage:<25}{:.4}", ms / 1e3);
+        }
+        println!(
+            "  foam particles at the end {}, peak RSS {:.0} MB\n",
+            sim.foam().len(),
+            spume::stats::peak_rss_mb()
+        );
+    }
+    Ok(0)
+}

@@ -1,0 +1,197 @@
+//! The `spume` command: every preset at the test-only tiny size for 20 frames, writing what it
+//! promises; PLY files parse with the right counts and attributes; comparison mode; Ctrl-C.
+
+#[path = "common/ply.rs"]
+mod ply;
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn spume() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_spume"))
+}
+
+fn out_dir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("spume-runner-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+/// One JSON number field of a stats line (the file is ours; a full JSON parser is not needed).
+fn field(line: &str, name: &str) -> f64 {
+    let key = format!("\"{name}\":");
+    let at = line
+        .find(&key)
+        .unwrap_or_else(|| panic!("no {name} in {line}"))
+        + key.len();
+    let rest = &line[at..];
+    let end = rest.find([',', '}']).unwrap();
+    rest[..end].parse().unwrap()
+}
+
+fn stats(dir: &Path) -> Vec<String> {
+    std::fs::read_to_string(dir.join("stats.jsonl"))
+        .unwrap()
+        .lines()
+        .map(String::from)
+        .collect()
+}
+
+const WATER_PROPS: [&str; 8] = ["x", "y", "z", "vx", "vy", "vz", "angular_speed", "id"];
+const FOAM_PROPS: [&str; 10] = [
+    "x",
+    "y",
+    "z",
+    "vx",
+    "vy",
+    "vz",
+    "life",
+    "kind",
+    "angular_speed",
+    "id",
+];
+
+#[test]
+fn every_preset_runs_20_tiny_frames_and_writes_what_it_promises() {
+    let list = spume().arg("scenes").output().unwrap();
+    assert!(list.status.success());
+    let names: Vec<String> = String::from_utf8(list.stdout)
+        .unwrap()
+        .lines()
+        .take_while(|l| !l.is_empty())
+        .map(|l| l.split_whitespace().next().unwrap().to_string())
+        .collect();
+    assert_eq!(names.len(), spume::scene::presets::LIST.len());
+    for name in &names {
+        let dir = out_dir(name);
+        let st = spume()
+            .args([
+                "run", name, "--tiny", "--frames", "20", "--png", "--ply", "--maps",
+            ])
+            .arg("--out")
+            .arg(&dir)
+            .args(["--threads", "2"])
+            .status()
+            .unwrap();
+        assert!(st.success(), "{name}: exit {st}");
+        let lines = stats(&dir);
+        assert_eq!(lines.len(), 20, "{name}: one stats line per frame");
+        for f in 1..=20u32 {
+            for file in [
+                format!("frame_{f:04}.png"),
+                format!("maps/depth_{f:04}.png"),
+                format!("maps/candidates_{f:04}.png"),
+            ] {
+                assert!(dir.join(&file).is_file(), "{name}: {file}");
+            }
+            let line = &lines[f as usize - 1];
+            assert_eq!(field(line, "frame") as u32, f);
+            let w = ply::read(dir.join(format!("water_{f:04}.ply"))).unwrap();
+            let fo = ply::read(dir.join(format!("foam_{f:04}.ply"))).unwrap();
+            assert_eq!(w.names(), WATER_PROPS, "{name}");
+            assert_eq!(fo.names(), FOAM_PROPS, "{name}");
+            assert_eq!(w.count as f64, field(line, "water"), "{name} frame {f}");
+            assert_eq!(fo.count as f64, field(line, "foam"), "{name} frame {f}");
+            assert!(w.count > 0, "{name}: water exported");
+            // Every position is finite and inside the scene's domain (with a cell of slack).
+            for v in w
+                .vec3s("x", "y", "z")
+                .iter()
+                .chain(fo.vec3s("x", "y", "z").iter())
+            {
+                assert!(
+                    v.iter().all(|c| c.is_finite() && *c > -0.1 && *c < 2.1),
+                    "{name}: {v:?}"
+                );
+            }
+            assert!(fo.i64s("kind").iter().all(|k| (0..4).contains(k)));
+        }
+        // The PNG is the scene camera's size.
+        let png = std::fs::read(dir.join("frame_0020.png")).unwrap();
+        let (w, h) = (
+            u32::from_be_bytes(png[16..20].try_into().unwrap()),
+            u32::from_be_bytes(png[20..24].try_into().unwrap()),
+        );
+        assert_eq!((w, h), (160, 120), "{name}: the tiny size's viewport");
+        assert!(dir.join("scene.toml").is_file());
+        let leftovers: Vec<_> = std::fs::read_dir(&dir)
+            .unwrap()
+            .filter_map(|e| e.ok())
+            .filter(|e| e.file_name().to_string_lossy().ends_with(".tmp"))
+            .collect();
+        assert!(leftovers.is_empty(), "{name}: temporary files left");
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+}
+
+#[test]
+fn compare_writes_both_foam_sets_and_the_side_by_side() {
+    let dir = out_dir("compare");
+    let st = spume()
+        .args(["run", "dam-break", "--tiny", "--frames", "6", "--compare"])
+        .arg("--out")
+        .arg(&dir)
+        .status()
+        .unwrap();
+    assert!(st.success());
+    let lines = stats(&dir);
+    let last = lines.last().unwrap();
+    let b = ply::read(dir.join("foam_baseline_0006.ply")).unwrap();
+    assert_eq!(b.count as f64, field(last, "foam_baseline"));
+    assert!(b.count > 0, "the dam break makes foam by frame 6");
+    let png = std::fs::read(dir.join("compare_0006.png")).unwrap();
+    let w = u32::from_be_bytes(png[16..20].try_into().unwrap());
+    assert_eq!(w, 2 * 160 + 4, "with | gap | without");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn bad_arguments_get_a_clear_error() {
+    let o = spume().args(["run", "no-such-scene"]).output().unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(e.contains("tornado") && e.contains("no-such-scene"), "{e}");
+    let o = spume()
+        .args(["run", "tornado", "--frames", "x"])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    let o = spume()
+        .args(["run", "tornado", "--bogus"])
+        .output()
+        .unwrap();
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--bogus"));
+}
+
+#[test]
+fn ctrl_c_finishes_the_frame_and_leaves_complete_files() {
+    let dir = out_dir("ctrlc");
+    let mut child = spume()
+        .args(["run", "dam-break", "--tiny", "--frames", "100000", "--ply"])
+        .arg("--out")
+        .arg(&dir)
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    // Wait for a few frames, then interrupt as a terminal would.
+    let t = std::time::Instant::now();
+    while !dir.join("stats.jsonl").exists() || stats(&dir).len() < 3 {
+        assert!(t.elapsed().as_secs() < 120, "the run did not start");
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+    let kill = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(kill.success());
+    let st = child.wait().unwrap();
+    assert_eq!(st.code(), Some(130), "interrupted runs exit with 130");
+    let n = stats(&dir).len();
+    assert!((3..100000).contains(&n));
+    for f in 1..=n {
+        ply::read(dir.join(format!("water_{f:04}.ply"))).unwrap();
+        ply::read(dir.join(format!("foam_{f:04}.ply"))).unwrap();
+    }
+    assert!(!dir.join(format!("water_{:04}.ply", n + 1)).exists());
+    let _ = std::fs::remove_dir_all(&dir);
+}
