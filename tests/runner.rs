@@ -195,3 +195,37 @@ fn ctrl_c_finishes_the_frame_and_leaves_complete_files() {
     assert!(!dir.join(format!("water_{:04}.ply", n + 1)).exists());
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn the_scene_output_table_chooses_what_is_written() {
+    let dir = out_dir("output-table");
+    std::fs::create_dir_all(&dir).unwrap();
+    let scene = dir.join("s.toml");
+    let target = dir.join("frames");
+    std::fs::write(
+        &scene,
+        format!(
+            "name = \"s\"\n[sim]\ndomain_max = [0.5, 0.5, 0.5]\nresolution = 16\n[run]\nframes = 2\n\
+             [camera]\neye = [0.25, 0.4, 1.2]\ntarget = [0.25, 0.1, 0.25]\nviewport = [80, 60]\n\
+             [output]\ndir = \"{}\"\npng = false\nply = true\n[[water]]\nmin = [0, 0, 0]\nmax = [0.2, 0.2, 0.5]\n",
+            target.display()
+        ),
+    )
+    .unwrap();
+    let st = spume().arg("run").arg(&scene).status().unwrap();
+    assert!(st.success());
+    assert!(target.join("water_0002.ply").is_file());
+    assert!(!target.join("frame_0002.png").exists(), "png = false");
+    // A flag overrides the table: --png alone writes images and no particles.
+    let _ = std::fs::remove_dir_all(&target);
+    let st = spume()
+        .arg("run")
+        .arg(&scene)
+        .arg("--png")
+        .status()
+        .unwrap();
+    assert!(st.success());
+    assert!(target.join("frame_0002.png").is_file());
+    assert!(!target.join("water_0002.ply").exists());
+    let _ = std::fs::remove_dir_all(&dir);
+}

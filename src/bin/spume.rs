@@ -145,12 +145,7 @@ fn run(mut args: Args) -> Result<i32, String> {
     let out = args.value("--out")?;
     let color = args.value("--color")?;
     let compare = args.flag("--compare");
-    let (mut png, mut ply, maps) = (args.flag("--png"), args.flag("--ply"), args.flag("--maps"));
-    if !png && !ply && !maps {
-        png = true;
-        ply = true;
-    }
-    let outputs = Outputs { png, ply, maps };
+    let (png, ply, maps) = (args.flag("--png"), args.flag("--ply"), args.flag("--maps"));
     if args.rest.is_empty() {
         return Err(format!("run needs a preset or a scene file\n{USAGE}"));
     }
@@ -169,6 +164,17 @@ fn run(mut args: Args) -> Result<i32, String> {
         .build_with(size.as_deref(), threads, compare)
         .map_err(e2s)?;
     let mut run = scene_built.run.clone();
+    // Flags choose exactly what to write; without any, the scene's [output] table does.
+    let outputs = if png || ply || maps {
+        Outputs { png, ply, maps }
+    } else {
+        Outputs {
+            png: run.png,
+            ply: run.ply,
+            maps: run.maps,
+        }
+    };
+    let compare = compare || run.compare;
     if let Some(f) = frames {
         run.frames = f;
     }
@@ -183,7 +189,10 @@ fn run(mut args: Args) -> Result<i32, String> {
         None if compare => ColorMode::Comparison,
         None => run.color.parse().map_err(e2s)?,
     };
-    let out = PathBuf::from(out.unwrap_or_else(|| format!("out/{}", scene.name())));
+    let out = PathBuf::from(
+        out.or_else(|| run.out_dir.clone())
+            .unwrap_or_else(|| format!("out/{}", scene.name())),
+    );
     std::fs::create_dir_all(&out).map_err(|e| format!("cannot create {}: {e}", out.display()))?;
     if outputs.maps {
         std::fs::create_dir_all(out.join("maps"))

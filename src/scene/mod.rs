@@ -28,6 +28,12 @@ pub struct RunSettings {
     pub frames: u32,
     /// Preview colour mode name ("plain", "angular", "comparison").
     pub color: String,
+    /// The `[output]` table: directory (None = `out/<name>`) and what to write.
+    pub out_dir: Option<String>,
+    pub png: bool,
+    pub ply: bool,
+    pub maps: bool,
+    pub compare: bool,
 }
 
 /// A parsed, checked scene file.
@@ -408,7 +414,7 @@ impl Scene {
         if let Some(w) = workers {
             d.worker_count = w;
         }
-        if compare_baseline {
+        if compare_baseline || s.output.compare == Some(true) {
             fp.compare_baseline = true;
         }
         // Name the field the description refused: its message starts with the field's name.
@@ -431,6 +437,11 @@ impl Scene {
             fps: sz.fps.or(s.run.fps).unwrap_or(30.0),
             frames: sz.frames.or(s.run.frames).unwrap_or(90),
             color: s.run.color.clone().unwrap_or_else(|| "plain".into()),
+            out_dir: s.output.dir.clone(),
+            png: s.output.png.unwrap_or(true),
+            ply: s.output.ply.unwrap_or(true),
+            maps: s.output.maps.unwrap_or(false),
+            compare: s.output.compare.unwrap_or(false) || d.foam.compare_baseline,
         };
         if !(run.dt.is_finite() && run.dt > 0.0 && run.dt <= d.max_dt) {
             return Err(self.err(

@@ -16,6 +16,8 @@ pub struct SceneSpec {
     pub foam: FoamSpec,
     #[serde(default)]
     pub run: RunSpec,
+    #[serde(default)]
+    pub output: OutputSpec,
     pub camera: Option<CameraSpec>,
     #[serde(default)]
     pub water: Vec<WaterSpec>,
@@ -92,6 +94,19 @@ pub struct RunSpec {
     pub frames: Option<u32>,
     /// Preview colour mode: "plain", "angular" or "comparison".
     pub color: Option<String>,
+}
+
+/// What the `spume` command writes (its flags override these).
+#[derive(Deserialize, Debug, Default, Clone)]
+#[serde(deny_unknown_fields)]
+pub struct OutputSpec {
+    /// Output directory, relative to where the command runs. Default `out/<name>`.
+    pub dir: Option<String>,
+    pub png: Option<bool>,
+    pub ply: Option<bool>,
+    pub maps: Option<bool>,
+    /// Also carry and write the foam without the angular method.
+    pub compare: Option<bool>,
 }
 
 #[derive(Deserialize, Debug, Default, Clone)]
