@@ -4,14 +4,17 @@
 # coloured by angular speed (Fig. 14).
 # Usage: sh docs/make_images.sh   (from the repository root; about 15 minutes on 2 cores)
 set -e
+mkdir -p out/docs
 cargo build --release --bin spume
 for p in rotating-emitter two-boxes tornado; do
-  ./target/release/spume run "$p" --preview --png --compare --out "out/docs/$p" 2>&1 | tail -1
+  ./target/release/spume run "$p" --preview --png --compare --out "out/docs/$p" 2> "out/docs/$p.log"
+  tail -1 "out/docs/$p.log"
   last=$(ls out/docs/$p/compare_*.png | tail -1)
   cp "$last" "docs/$p.png"
 done
 for p in u-corridor dam-break still-tank; do
-  ./target/release/spume run "$p" --preview --png --out "out/docs/$p" 2>&1 | tail -1
+  ./target/release/spume run "$p" --preview --png --out "out/docs/$p" 2> "out/docs/$p.log"
+  tail -1 "out/docs/$p.log"
   last=$(ls out/docs/$p/frame_*.png | tail -1)
   cp "$last" "docs/$p.png"
 done

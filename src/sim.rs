@@ -161,8 +161,8 @@ impl Simulation {
             match *what {
                 Animated::Solid(id) => {
                     if let Some(s) = self.water.solids.iter_mut().find(|s| s.id == id.0) {
+                        solids_moved |= s.motion.target != iso || s.motion.prev != iso;
                         s.motion.target = iso;
-                        solids_moved = true;
                     }
                 }
                 Animated::Emitter(id) => {
@@ -205,7 +205,12 @@ impl Simulation {
                     set.retain_mask(&keep);
                 }
             }
-            self.foam.stats.count = self.foam.set.len() as u32;
+            let st = &mut self.foam.stats;
+            st.count = self.foam.set.len() as u32;
+            st.by_kind = [0; 4];
+            for &k in &self.foam.set.kind {
+                st.by_kind[(k as usize).min(3)] += 1;
+            }
         }
         self.stats = StepStats {
             step: self.water.steps,

@@ -188,4 +188,10 @@ fn outflow_takes_the_foam_with_the_water() {
     assert!(!ids.contains(&gone), "foam in the outflow is removed");
     assert!(ids.contains(&kept), "foam outside stays");
     assert_eq!(s.stats().foam.count as usize, s.foam().len());
+    let kinds: u32 = s.stats().foam.by_kind.iter().sum();
+    assert_eq!(
+        kinds as usize,
+        s.foam().len(),
+        "by_kind counts what is left"
+    );
 }

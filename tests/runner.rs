@@ -29,6 +29,33 @@ fn field(line: &str, name: &str) -> f64 {
     rest[..end].parse().unwrap()
 }
 
+/// No `.tmp` file left anywhere under `dir`.
+fn assert_no_tmp(dir: &Path) {
+    for e in std::fs::read_dir(dir).unwrap().filter_map(|e| e.ok()) {
+        let p = e.path();
+        if p.is_dir() {
+            assert_no_tmp(&p);
+        } else {
+            assert!(
+                !p.to_string_lossy().ends_with(".tmp"),
+                "left behind: {}",
+                p.display()
+            );
+        }
+    }
+}
+
+/// RGB8 pixels of a PNG.
+fn png_rgb(path: &Path) -> (u32, u32, Vec<u8>) {
+    let dec = png::Decoder::new(std::fs::File::open(path).unwrap());
+    let mut r = dec.read_info().unwrap();
+    let mut buf = vec![0; r.output_buffer_size()];
+    let info = r.next_frame(&mut buf).unwrap();
+    assert_eq!(info.color_type, png::ColorType::Rgb);
+    buf.truncate(info.buffer_size());
+    (info.width, info.height, buf)
+}
+
 fn stats(dir: &Path) -> Vec<String> {
     std::fs::read_to_string(dir.join("stats.jsonl"))
         .unwrap()
@@ -114,12 +141,7 @@ fn every_preset_runs_20_tiny_frames_and_writes_what_it_promises() {
         );
         assert_eq!((w, h), (160, 120), "{name}: the tiny size's viewport");
         assert!(dir.join("scene.toml").is_file());
-        let leftovers: Vec<_> = std::fs::read_dir(&dir)
-            .unwrap()
-            .filter_map(|e| e.ok())
-            .filter(|e| e.file_name().to_string_lossy().ends_with(".tmp"))
-            .collect();
-        assert!(leftovers.is_empty(), "{name}: temporary files left");
+        assert_no_tmp(&dir);
         let _ = std::fs::remove_dir_all(&dir);
     }
 }
@@ -139,9 +161,21 @@ fn compare_writes_both_foam_sets_and_the_side_by_side() {
     let b = ply::read(dir.join("foam_baseline_0006.ply")).unwrap();
     assert_eq!(b.count as f64, field(last, "foam_baseline"));
     assert!(b.count > 0, "the dam break makes foam by frame 6");
-    let png = std::fs::read(dir.join("compare_0006.png")).unwrap();
-    let w = u32::from_be_bytes(png[16..20].try_into().unwrap());
+    let (w, h, rgb) = png_rgb(&dir.join("compare_0006.png"));
     assert_eq!(w, 2 * 160 + 4, "with | gap | without");
+    // The two halves show the same water and different foam: they differ, but not everywhere.
+    let half = |x0: u32| -> Vec<u8> {
+        (0..h)
+            .flat_map(|y| {
+                let row = (y * w + x0) as usize * 3;
+                rgb[row..row + 160 * 3].to_vec()
+            })
+            .collect()
+    };
+    let (a, b) = (half(0), half(164));
+    let differ = a.iter().zip(&b).filter(|(p, q)| p != q).count();
+    assert!(differ > 0, "with and without the method look the same");
+    assert!(differ < a.len() / 2, "the halves should share their water");
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -193,6 +227,7 @@ fn ctrl_c_finishes_the_frame_and_leaves_complete_files() {
         ply::read(dir.join(format!("foam_{f:04}.ply"))).unwrap();
     }
     assert!(!dir.join(format!("water_{:04}.ply", n + 1)).exists());
+    assert_no_tmp(&dir);
     let _ = std::fs::remove_dir_all(&dir);
 }
 

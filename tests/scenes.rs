@@ -13,9 +13,13 @@ fn write(name: &str, text: &str) -> PathBuf {
 }
 
 fn err_of(name: &str, text: &str) -> String {
+    err_at_size(name, text, None)
+}
+
+fn err_at_size(name: &str, text: &str, size: Option<&str>) -> String {
     let p = write(name, text);
     let e = Scene::from_file(&p)
-        .and_then(|s| s.build(None).map(|_| ()))
+        .and_then(|s| s.build(size).map(|_| ()))
         .expect_err("the scene must be refused");
     println!("{}", e.message);
     assert!(
@@ -116,8 +120,8 @@ fn the_scene_files_on_disk_are_the_presets() {
 
 #[test]
 fn a_spinning_solid_turns_at_its_rate() {
-    // Paddle 0 of two-boxes spans x in [0.12, 0.48] at z = 0.5 and turns at 200 deg/s about its
-    // centre (0.3, 0.5): after 0.45 s (90 degrees) it lies along z, so a point near its old end is
+    // Paddle 0 of two-boxes spans x in [0.12, 0.48] at z = 0.5 and turns at 300 deg/s about its
+    // centre (0.3, 0.5): after 0.3 s (90 degrees) it lies along z, so a point near its old end is
     // free and one on the z line through its centre is inside.
     let mut b = Scene::preset("two-boxes")
         .unwrap()
@@ -125,11 +129,82 @@ fn a_spinning_solid_turns_at_its_rate() {
         .unwrap();
     let (end, side) = ([0.45, 0.1, 0.5], [0.3, 0.1, 0.65]);
     assert!(b.sim.inside_solid(end) && !b.sim.inside_solid(side));
-    for _ in 0..45 {
+    for _ in 0..30 {
         b.sim.step(0.01).unwrap();
     }
-    assert!((b.sim.time() - 0.45).abs() < 1e-4);
+    assert!((b.sim.time() - 0.3).abs() < 1e-4);
     assert!(!b.sim.inside_solid(end) && b.sim.inside_solid(side));
+}
+
+#[test]
+fn the_two_paddles_turn_in_opposite_senses() {
+    // After 0.15 s (45 degrees): a turn of +45 degrees about +y takes x to (cos 45, 0, -sin 45),
+    // so paddle 0 (+300 deg/s, centre (0.3, 0.5)) reaches to -z on its +x side, paddle 1
+    // (-300 deg/s, centre (0.7, 0.5)) to +z; the mirrored points are free.
+    let mut b = Scene::preset("two-boxes")
+        .unwrap()
+        .build(Some("tiny"))
+        .unwrap();
+    for _ in 0..30 {
+        b.sim.step(0.005).unwrap();
+    }
+    let r = 0.12 * std::f32::consts::FRAC_1_SQRT_2;
+    assert!(b.sim.inside_solid([0.3 + r, 0.1, 0.5 - r]));
+    assert!(!b.sim.inside_solid([0.3 + r, 0.1, 0.5 + r]));
+    assert!(b.sim.inside_solid([0.7 + r, 0.1, 0.5 + r]));
+    assert!(!b.sim.inside_solid([0.7 + r, 0.1, 0.5 - r]));
+}
+
+#[test]
+fn bad_values_anywhere_are_refused_with_their_field() {
+    let cases: [(&str, &str, &str); 8] = [
+        ("size_dt", "[run]\ndt = 0.006\n[size.big]\ndt = 0.5\n", "size.big.dt"),
+        ("frames0", "[run]\nframes = 0\n", "run.frames"),
+        ("fps_tiny", "[run]\nfps = 1e-9\n", "run.fps"),
+        (
+            "cam_mixed",
+            "[camera]\neye = [1, 1, 1]\ntarget = [0, 0, 0]\nlayout = \"transposed\"\n",
+            "camera.layout",
+        ),
+        (
+            "cam_near_far",
+            "[camera]\neye = [1, 1, 1]\ntarget = [0, 0, 0]\nnear = 1.0\nfar = 1.0000001\n",
+            "camera",
+        ),
+        (
+            "zero_axis",
+            "[[solid]]\ntype = \"box\"\nmin = [0.1, 0.1, 0.1]\nmax = [0.2, 0.2, 0.2]\nspin = { axis = [0, 0, 0], degrees_per_second = 10 }\n",
+            "solid[0].spin",
+        ),
+        (
+            "empty_keys",
+            "[[solid]]\ntype = \"box\"\nmin = [0.1, 0.1, 0.1]\nmax = [0.2, 0.2, 0.2]\nkeys = []\n",
+            "solid[0].keys",
+        ),
+        (
+            "axis_no_degrees",
+            "[[solid]]\ntype = \"box\"\nmin = [0.1, 0.1, 0.1]\nmax = [0.2, 0.2, 0.2]\nkeys = [{ time = 0, axis = [0, 1, 0] }]\n",
+            "solid[0].keys[0].axis",
+        ),
+    ];
+    for (name, body, field) in cases {
+        let file = format!("{name}.toml");
+        let size = body.contains("[size.big]").then_some("big");
+        let m = err_at_size(&file, &format!("{BASE}{body}"), size);
+        assert!(m.contains(&format!("field `{field}`")), "{name}: {m}");
+        // Each names a line of the file (the field's, or its table's).
+        assert!(m.contains(&format!("{file}:")), "{name}: {m}");
+    }
+    // A broken OBJ names the scene field and the OBJ line.
+    write("broken.obj", "v 0 0 0\nf 1 2 3\n");
+    let m = err_of(
+        "broken_mesh.toml",
+        &format!("{BASE}\n[[solid]]\ntype = \"mesh\"\npath = \"broken.obj\"\n"),
+    );
+    assert!(
+        m.contains("solid[0].path") && m.contains("broken.obj:2:"),
+        "{m}"
+    );
 }
 
 #[test]
@@ -204,7 +279,19 @@ fn keyframes_move_the_centre_and_turn_about_it() {
     );
     let mut b = Scene::from_file(&p).unwrap().build(None).unwrap();
     assert!(b.sim.inside_solid([0.33, 0.25, 0.25]));
-    for _ in 0..20 {
+    // Half way: the centre half way (z 0.30) and turned 45 degrees about it, so the bar reaches
+    // along (cos 45, 0, -sin 45) and not along (cos 45, 0, +sin 45).
+    for _ in 0..10 {
+        b.sim.step(0.05).unwrap();
+    }
+    let r = 0.08 * std::f32::consts::FRAC_1_SQRT_2;
+    assert!(b.sim.inside_solid([0.25 + r, 0.25, 0.30 - r]));
+    assert!(!b.sim.inside_solid([0.25 + r, 0.25, 0.30 + r]));
+    assert!(
+        b.sim.inside_solid([0.25, 0.25, 0.30]),
+        "the centre moved half way"
+    );
+    for _ in 0..10 {
         b.sim.step(0.05).unwrap();
     }
     assert!(

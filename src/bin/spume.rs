@@ -14,7 +14,7 @@ use std::time::Instant;
 
 const USAGE: &str = "\
 usage:
-  spume run <preset | scene.toml> [--preview | --paper | --size NAME] [--frames N] [--fps F]
+  spume run <preset | scene.toml> [--preview | --paper | --tiny | --size NAME|base] [--frames N] [--fps F]
             [--out DIR] [--png] [--ply] [--maps] [--compare] [--color plain|angular|comparison]
             [--threads N]
   spume scenes                  list the presets
@@ -127,8 +127,13 @@ fn atomic(path: &Path, write: impl FnOnce(&Path) -> spume::Result<()>) -> Result
         "{}.tmp",
         path.extension().and_then(|e| e.to_str()).unwrap_or("")
     ));
-    write(&tmp).map_err(e2s)?;
-    std::fs::rename(&tmp, path).map_err(|e| format!("cannot write {}: {e}", path.display()))
+    let r = write(&tmp).map_err(e2s).and_then(|_| {
+        std::fs::rename(&tmp, path).map_err(|e| format!("cannot write {}: {e}", path.display()))
+    });
+    if r.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    r
 }
 
 struct Outputs {
@@ -149,17 +154,23 @@ fn run(mut args: Args) -> Result<i32, String> {
     if args.rest.is_empty() {
         return Err(format!("run needs a preset or a scene file\n{USAGE}"));
     }
+    if let Some(a) = args.rest.iter().find(|a| a.starts_with('-')) {
+        return Err(format!("unknown option `{a}`\n{USAGE}"));
+    }
     let what = args.rest.remove(0);
     args.done()?;
 
     let scene = Scene::load(&what).map_err(e2s)?;
     // --preview is the default where the scene defines it.
-    let size = size_given.or_else(|| {
-        scene
+    // --size base runs the scene's own values.
+    let size = match size_given.as_deref() {
+        Some("base") => None,
+        Some(_) => size_given,
+        None => scene
             .sizes()
             .contains(&"preview")
-            .then(|| "preview".to_string())
-    });
+            .then(|| "preview".to_string()),
+    };
     let mut scene_built = scene
         .build_with(size.as_deref(), threads, compare)
         .map_err(e2s)?;
@@ -184,11 +195,19 @@ fn run(mut args: Args) -> Result<i32, String> {
         }
         run.fps = f;
     }
+    run.check_frames()?;
+    // --compare draws the two sets white and red unless a colour mode is chosen.
     let mode: ColorMode = match color {
         Some(c) => c.parse().map_err(e2s)?,
-        None if compare => ColorMode::Comparison,
+        None if compare && run.color == "plain" => ColorMode::Comparison,
         None => run.color.parse().map_err(e2s)?,
     };
+    if (outputs.png || outputs.maps) && scene_built.camera.is_none() {
+        return Err(format!(
+            "{}: images and screen maps need a camera: add a [camera] table, or write particles only with --ply",
+            scene.name()
+        ));
+    }
     let out = PathBuf::from(
         out.or_else(|| run.out_dir.clone())
             .unwrap_or_else(|| format!("out/{}", scene.name())),
@@ -213,9 +232,7 @@ fn run(mut args: Args) -> Result<i32, String> {
     }
 
     let sim = &mut scene_built.sim;
-    let frame_time = 1.0 / run.fps;
-    let steps_per_frame = (frame_time / run.dt - 1e-4).ceil().max(1.0) as u32;
-    let dt = frame_time / steps_per_frame as f32;
+    let (steps_per_frame, dt) = run.steps_per_frame();
     eprintln!(
         "{}: size {}, grid {:?}, {} water particles, {} frames of {} steps (dt {:.4} s), {} workers -> {}",
         scene.name(),
@@ -248,7 +265,7 @@ fn run(mut args: Args) -> Result<i32, String> {
     let mut written = 0;
     for frame in 1..=run.frames {
         let t_frame = Instant::now();
-        let mut steps: Vec<StepStats> = Vec::with_capacity(steps_per_frame as usize);
+        let mut steps: Vec<StepStats> = Vec::new();
         for _ in 0..steps_per_frame {
             steps.push(*sim.step(dt).map_err(e2s)?);
         }
@@ -424,7 +441,13 @@ fn bench(mut args: Args) -> Result<i32, String> {
     if steps < 10 {
         return Err("--steps must be at least 10 (the first 5 are not timed)".into());
     }
-    let runs = [("db128", None), (preset.as_str(), Some(size.as_str()))];
+    if steps > 100_000 {
+        return Err("--steps must be at most 100000".into());
+    }
+    let mut runs = vec![("db128", None)];
+    if preset != "db128" {
+        runs.push((preset.as_str(), Some(size.as_str())));
+    }
     for (name, sz) in runs {
         let scene = Scene::load(name).map_err(e2s)?;
         let built = scene

@@ -163,10 +163,21 @@ impl FoamStage {
         if let Some(b) = &self.baseline {
             near.push(&b.x);
         }
+        // Bins of one kernel support (Eq. 11, 15): a support-radius query then visits 27 bins of
+        // about 5 water particles instead of 27 grid cells of 8.
+        let support = AngularStage::support(
+            frame,
+            &AngularParams {
+                alpha: p.alpha,
+                inertia_k: p.inertia_k,
+                support: p.support,
+                velocity_limit: p.velocity_limit,
+            },
+        );
         let grid = NeighborGrid::build_near(
             exec,
             frame.positions,
-            frame.cell_size,
+            support.min(frame.cell_size),
             frame.domain_min,
             frame.domain_max,
             Some((&near, 3.0 * frame.cell_size)),
@@ -222,6 +233,18 @@ impl FoamStage {
             advect::classify(exec, b, frame, &grid);
             advect::advect(exec, b, frame, &grid, p, dt);
             advect::finish(exec, b, frame, p);
+            // Its water's angular speed too (for colouring), with no velocity change.
+            let none = vec![false; b.len()];
+            self.angular.transfer(
+                exec,
+                frame,
+                &grid,
+                &ap,
+                &b.x,
+                &mut b.v,
+                &none,
+                &mut b.angular_speed,
+            );
         } else {
             self.baseline = None;
         }

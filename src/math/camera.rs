@@ -53,6 +53,9 @@ pub struct Camera {
     height: f32,
 }
 
+/// Largest viewport (pixels) a camera may have: 64 M, a 8192 x 8192 frame.
+pub const MAX_PIXELS: u64 = 64 << 20;
+
 impl Camera {
     /// Validates the matrices (finite, invertible view, a usable projection) and the viewport.
     pub fn new(desc: CameraDesc) -> Result<Camera> {
@@ -71,6 +74,12 @@ impl Camera {
         {
             return Err(Error::invalid(format!(
                 "camera viewport must be 1..=65536 pixels each way, got {} x {}",
+                desc.viewport[0], desc.viewport[1]
+            )));
+        }
+        if desc.viewport[0] as u64 * desc.viewport[1] as u64 > MAX_PIXELS {
+            return Err(Error::invalid(format!(
+                "camera viewport {} x {} has more than {MAX_PIXELS} pixels (the screen maps would not fit in memory): foam needs only the resolution you render at, often much less",
                 desc.viewport[0], desc.viewport[1]
             )));
         }
@@ -259,13 +268,16 @@ pub fn look_at(
             "fov_y must be in (0, pi) radians, got {fov_y}"
         )));
     }
-    if !(near > 0.0 && far > near) {
+    if !(near > 0.0 && far > near && far - near > 1e-5 * far) {
         return Err(Error::invalid(format!(
-            "need 0 < near < far, got near {near}, far {far}"
+            "need 0 < near < far (apart by more than 1e-5 of far), got near {near}, far {far}"
         )));
     }
-    if viewport[0] == 0 || viewport[1] == 0 {
-        return Err(Error::invalid("viewport must be at least 1 x 1 pixels"));
+    if viewport[0] == 0 || viewport[1] == 0 || viewport[0] > 65536 || viewport[1] > 65536 {
+        return Err(Error::invalid(format!(
+            "viewport must be 1..=65536 pixels each way, got {} x {}",
+            viewport[0], viewport[1]
+        )));
     }
     let view = Matrix4::look_at_rh(&eye.into(), &target.into(), &up);
     let aspect = viewport[0] as f32 / viewport[1] as f32;

@@ -120,6 +120,15 @@ impl Motion {
     }
 }
 
+/// One keyframe of a `Track::Keys`: at `time` the object's centre is moved by `offset` from where it
+/// rests and the object is turned by `rotation` about that centre.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Key {
+    pub time: f32,
+    pub offset: Vec3,
+    pub rotation: UnitQuaternion<f32>,
+}
+
 /// A scripted rigid motion over time (scene files): a spin about a pivot, or keyframes.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Track {
@@ -131,8 +140,19 @@ pub enum Track {
         rate: f32,
         start: f32,
     },
-    /// World-from-local transforms at increasing times; lerp/slerp between, held at the ends.
-    Keys(Vec<(f32, Isometry3<f32>)>),
+    /// Keys at increasing times: offsets lerped and rotations slerped between keys (the shorter
+    /// way, so consecutive keys must be less than 180 degrees apart), held before the first and
+    /// after the last. `base` is the rest placement, `center` the point keys move and turn.
+    Keys {
+        base: Isometry3<f32>,
+        center: Vec3,
+        keys: Vec<Key>,
+    },
+}
+
+fn finite_iso(i: &Isometry3<f32>) -> bool {
+    i.translation.vector.iter().all(|v| v.is_finite())
+        && i.rotation.coords.iter().all(|v| v.is_finite())
 }
 
 impl Track {
@@ -146,8 +166,7 @@ impl Track {
                 rate,
                 start,
             } => {
-                let ok = base.translation.vector.iter().all(|v| v.is_finite())
-                    && base.rotation.coords.iter().all(|v| v.is_finite())
+                let ok = finite_iso(base)
                     && pivot.iter().all(|v| v.is_finite())
                     && axis.iter().all(|v| v.is_finite())
                     && rate.is_finite()
@@ -160,24 +179,37 @@ impl Track {
                 }
                 Ok(())
             }
-            Track::Keys(keys) => {
+            Track::Keys { base, center, keys } => {
+                if !finite_iso(base) || !center.iter().all(|v| v.is_finite()) {
+                    return Err(Error::invalid("keyframes: placement must be finite"));
+                }
                 if keys.is_empty() {
                     return Err(Error::invalid("keyframes: need at least one key"));
                 }
-                for (i, (t, iso)) in keys.iter().enumerate() {
-                    let ok = t.is_finite()
-                        && iso.translation.vector.iter().all(|v| v.is_finite())
-                        && iso.rotation.coords.iter().all(|v| v.is_finite());
+                for (i, k) in keys.iter().enumerate() {
+                    let ok = k.time.is_finite()
+                        && k.offset.iter().all(|v| v.is_finite())
+                        && k.rotation.coords.iter().all(|v| v.is_finite());
                     if !ok {
                         return Err(Error::invalid(format!(
                             "keyframe {i}: values must be finite"
                         )));
                     }
-                    if i > 0 && *t <= keys[i - 1].0 {
-                        return Err(Error::invalid(format!(
-                            "keyframe {i}: time {t} s must be after the previous key's {} s",
-                            keys[i - 1].0
-                        )));
+                    if i > 0 {
+                        let prev = &keys[i - 1];
+                        if k.time <= prev.time {
+                            return Err(Error::invalid(format!(
+                                "keyframe {i}: time {} s must be after the previous key's {} s",
+                                k.time, prev.time
+                            )));
+                        }
+                        let turn = (prev.rotation.inverse() * k.rotation).angle();
+                        if turn > 179.0f32.to_radians() {
+                            return Err(Error::invalid(format!(
+                                "keyframe {i}: turns {:.1} degrees from the previous key; keys are slerped the short way, so add keys less than 180 degrees apart",
+                                turn.to_degrees()
+                            )));
+                        }
                     }
                 }
                 Ok(())
@@ -202,16 +234,24 @@ impl Track {
                     * Translation3::from(-*pivot);
                 about * base
             }
-            Track::Keys(keys) => {
-                let i = keys.partition_point(|(k, _)| *k <= t);
-                if i == 0 {
-                    return keys[0].1;
-                }
-                if i == keys.len() {
-                    return keys[i - 1].1;
-                }
-                let ((t0, a), (t1, b)) = (keys[i - 1], keys[i]);
-                Motion { prev: a, target: b }.at((t - t0) / (t1 - t0))
+            Track::Keys { base, center, keys } => {
+                let i = keys.partition_point(|k| k.time <= t);
+                let (off, rot) = if i == 0 {
+                    (keys[0].offset, keys[0].rotation)
+                } else if i == keys.len() {
+                    (keys[i - 1].offset, keys[i - 1].rotation)
+                } else {
+                    let (a, b) = (&keys[i - 1], &keys[i]);
+                    let s = (t - a.time) / (b.time - a.time);
+                    let r = a
+                        .rotation
+                        .try_slerp(&b.rotation, s, 1e-6)
+                        .unwrap_or(b.rotation);
+                    (a.offset.lerp(&b.offset, s), r)
+                };
+                let about = Isometry3::from_parts(Translation3::from(center + off), rot)
+                    * Translation3::from(-*center);
+                about * base
             }
         }
     }

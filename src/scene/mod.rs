@@ -11,7 +11,7 @@ pub mod spec;
 use crate::desc::{SimDesc, Transfer};
 use crate::error::{Error, ErrorKind, Result};
 use crate::math::camera::{look_at, Camera, CameraDesc, ClipDepth};
-use crate::math::motion::{MatrixLayout, Track};
+use crate::math::motion::{Key, MatrixLayout, Track};
 use crate::math::{Isometry3, UnitQuaternion, Vec3};
 use crate::sim::Simulation;
 use crate::water::emitters::{EmitterDesc, EmitterShape};
@@ -34,6 +34,37 @@ pub struct RunSettings {
     pub ply: bool,
     pub maps: bool,
     pub compare: bool,
+}
+
+/// Most simulation steps one frame may take (a smaller fps or a larger dt).
+pub const MAX_STEPS_PER_FRAME: u32 = 100_000;
+
+impl RunSettings {
+    /// Whole steps of at most `dt` per frame, and the step they take.
+    pub fn steps_per_frame(&self) -> (u32, f32) {
+        let frame = 1.0 / self.fps as f64;
+        let n = (frame / self.dt as f64).ceil().max(1.0);
+        let n = n.min(MAX_STEPS_PER_FRAME as f64) as u32;
+        (n, (frame / n as f64) as f32)
+    }
+
+    /// Checks frames and fps (the message names the one that is wrong).
+    pub fn check_frames(&self) -> std::result::Result<(), String> {
+        if self.frames == 0 {
+            return Err("frames must be at least 1".into());
+        }
+        if !(self.fps.is_finite() && self.fps > 0.0) {
+            return Err(format!("fps must be finite and > 0, got {}", self.fps));
+        }
+        let steps = 1.0 / (self.fps as f64 * self.dt as f64);
+        if steps > MAX_STEPS_PER_FRAME as f64 {
+            return Err(format!(
+                "fps {} with dt {} s means {steps:.0} steps a frame, more than {MAX_STEPS_PER_FRAME}: raise fps",
+                self.fps, self.dt
+            ));
+        }
+        Ok(())
+    }
 }
 
 /// A parsed, checked scene file.
@@ -137,10 +168,14 @@ impl Scene {
 
     /// An error at a field (path such as `solid[1].radius`), with its line.
     fn err(&self, path: &str, msg: impl std::fmt::Display) -> Error {
+        self.err_kind(ErrorKind::InvalidArgument, path, msg)
+    }
+
+    fn err_kind(&self, kind: ErrorKind, path: &str, msg: impl std::fmt::Display) -> Error {
         let at = locate(&self.source, path)
             .map(|(l, c)| format!(":{l}:{c}"))
             .unwrap_or_default();
-        Error::invalid(format!("{}{at}: field `{path}`: {msg}", self.origin))
+        Error::new(kind, format!("{}{at}: field `{path}`: {msg}", self.origin))
     }
 
     /// Checks what can be checked without building (kinds, fields that belong together).
@@ -270,12 +305,31 @@ impl Scene {
             }
         }
         if let Some(c) = &s.camera {
+            let look = [
+                ("eye", c.eye.is_some()),
+                ("target", c.target.is_some()),
+                ("up", c.up.is_some()),
+                ("fov_y", c.fov_y.is_some()),
+                ("near", c.near.is_some()),
+                ("far", c.far.is_some()),
+            ];
+            let mats = [
+                ("view", c.view.is_some()),
+                ("projection", c.projection.is_some()),
+                ("layout", c.layout.is_some()),
+                ("clip_depth", c.clip_depth.is_some()),
+                ("ndc_y_down", c.ndc_y_down.is_some()),
+            ];
             let matrices = c.view.is_some() || c.projection.is_some();
-            let look = c.eye.is_some() || c.target.is_some() || c.fov_y.is_some();
-            if matrices && look {
+            let unused = if matrices { &look[..] } else { &mats[..] };
+            if let Some((f, _)) = unused.iter().find(|(_, given)| *given) {
                 return Err(self.err(
-                    "camera",
-                    "give either eye/target/fov_y or view/projection matrices, not both",
+                    &format!("camera.{f}"),
+                    if matrices {
+                        format!("`{f}` is for a look-at camera, but this one gives view/projection matrices")
+                    } else {
+                        format!("`{f}` is for a camera given by matrices (view and projection), but this one is a look-at camera (eye, target)")
+                    },
                 ));
             }
         }
@@ -363,6 +417,7 @@ impl Scene {
         }
         set!(sim.gravity, d.gravity);
         set!(sim.seed, d.seed);
+        set!(sim.worker_count, d.worker_count);
         set!(sim.particles_per_cell, d.particles_per_cell);
         set!(sz.particles_per_cell, d.particles_per_cell);
         set!(sim.flip_ratio, d.flip_ratio);
@@ -418,18 +473,35 @@ impl Scene {
             fp.compare_baseline = true;
         }
         // Name the field the description refused: its message starts with the field's name.
+        // A value from the chosen size table is named there, else in its own section.
+        let from = |sized: bool, field: &str, section: &str| -> String {
+            if sized {
+                size_path(field)
+            } else {
+                format!("{section}.{field}")
+            }
+        };
+        // Name the field the description refused: its message starts with the field's name.
         d.validate().map_err(|e| {
             let word: String = e
                 .message
                 .chars()
                 .take_while(|c| c.is_alphanumeric() || *c == '_')
                 .collect();
-            let path = ["foam", "sim"]
-                .iter()
-                .map(|sec| format!("{sec}.{word}"))
-                .find(|p| locate_key(&self.source, p))
-                .unwrap_or_else(|| "sim".into());
-            self.err(&path, &e.message)
+            let path = if e.message.contains("cells") {
+                from(sz.resolution.is_some(), "resolution", "sim")
+            } else if word == "particles_per_cell" {
+                from(sz.particles_per_cell.is_some(), "particles_per_cell", "sim")
+            } else if e.message.contains("weber_min") {
+                "foam.weber_min".into()
+            } else {
+                ["foam", "sim"]
+                    .iter()
+                    .map(|sec| format!("{sec}.{word}"))
+                    .find(|p| locate_key(&self.source, p))
+                    .unwrap_or_else(|| "sim".into())
+            };
+            self.err_kind(e.kind, &path, &e.message)
         })?;
 
         let run = RunSettings {
@@ -443,19 +515,45 @@ impl Scene {
             maps: s.output.maps.unwrap_or(false),
             compare: s.output.compare.unwrap_or(false) || d.foam.compare_baseline,
         };
+        let dt_path = from(sz.dt.is_some(), "dt", "run");
         if !(run.dt.is_finite() && run.dt > 0.0 && run.dt <= d.max_dt) {
             return Err(self.err(
-                "run.dt",
-                format!("must be in (0, max_dt = {}] s, got {}", d.max_dt, run.dt),
+                &dt_path,
+                format!(
+                    "dt must be in (0, max_dt = {}] s, got {}{}",
+                    d.max_dt,
+                    run.dt,
+                    if sz.dt.or(s.run.dt).is_none() {
+                        " (the default): set [run] dt or raise max_dt"
+                    } else {
+                        ""
+                    }
+                ),
             ));
         }
-        if !(run.fps.is_finite() && run.fps > 0.0) {
-            return Err(self.err("run.fps", format!("must be > 0, got {}", run.fps)));
-        }
+        run.check_frames().map_err(|m| {
+            let f = if m.contains("frames") {
+                "frames"
+            } else {
+                "fps"
+            };
+            let sized = if f == "frames" {
+                sz.frames.is_some()
+            } else {
+                sz.fps.is_some()
+            };
+            self.err(&from(sized, f, "run"), m)
+        })?;
 
         let camera = match &s.camera {
             None => None,
-            Some(c) => Some(self.camera(c, sz.viewport)?),
+            Some(c) => Some(self.camera(c, sz.viewport).map_err(|e| {
+                if sz.viewport.is_some() {
+                    self.err(&size_path("viewport"), &e.message)
+                } else {
+                    e
+                }
+            })?),
         };
         let mut simu = Simulation::new(d).map_err(|e| self.err("sim", &e.message))?;
         if let Some(c) = camera {
@@ -594,7 +692,15 @@ impl Scene {
                         self.err(&format!("{path}.axis"), "must be a finite, non-zero vector")
                     );
                 }
-                let deg = r.degrees.unwrap_or(0.0);
+                let deg = match (r.axis, r.degrees) {
+                    (Some(_), None) => {
+                        return Err(self.err(&format!("{path}.axis"), "an `axis` needs `degrees`"))
+                    }
+                    (_, d) => d.unwrap_or(0.0),
+                };
+                if !deg.is_finite() {
+                    return Err(self.err(&format!("{path}.degrees"), "must be finite"));
+                }
                 Ok(UnitQuaternion::from_axis_angle(
                     &nalgebra::Unit::new_normalize(axis),
                     deg.to_radians(),
@@ -629,20 +735,24 @@ impl Scene {
             for (i, k) in ks.iter().enumerate() {
                 let p = format!("{path}.keys[{i}]");
                 let time = k.time.ok_or_else(|| self.err(&p, "needs `time`"))?;
-                let rot = self.rotation(
+                let rotation = self.rotation(
                     &p,
                     &Some(RotationSpec {
                         axis: k.axis,
                         degrees: k.degrees,
                     }),
                 )?;
-                // `position` moves the object's centre from where it rests; it turns about it.
-                let pos = k.position.map(Vec3::from).unwrap_or(Vec3::zeros());
-                let about = Isometry3::from_parts(nalgebra::Translation3::from(center + pos), rot)
-                    * nalgebra::Translation3::from(-center);
-                out.push((time, about * base));
+                out.push(Key {
+                    time,
+                    offset: k.position.map(Vec3::from).unwrap_or(Vec3::zeros()),
+                    rotation,
+                });
             }
-            Track::Keys(out)
+            Track::Keys {
+                base,
+                center,
+                keys: out,
+            }
         } else {
             return Ok(None);
         };
@@ -696,7 +806,8 @@ impl Scene {
                         (t, full.display().to_string())
                     }
                 };
-                let (mut pos, idx) = obj::parse(&text, &shown)?;
+                let (mut pos, idx) = obj::parse(&text, &shown)
+                    .map_err(|e| self.err(&format!("{p}.path"), &e.message))?;
                 let scale = so.scale.unwrap_or(1.0);
                 if !(scale.is_finite() && scale > 0.0) {
                     return Err(self.err(&format!("{p}.scale"), "must be finite and > 0"));
@@ -706,8 +817,12 @@ impl Scene {
                 for v in &mut pos {
                     *v = (rot * (Vec3::from(*v) * scale) + off).into();
                 }
-                let n = pos.len().max(1) as f32;
-                let c = pos.iter().fold(Vec3::zeros(), |a, v| a + Vec3::from(*v)) / n;
+                // The centre spins and keys turn about: the middle of the bounding box.
+                let (lo, hi) = pos.iter().fold(
+                    (Vec3::repeat(f32::INFINITY), Vec3::repeat(f32::NEG_INFINITY)),
+                    |(lo, hi), v| (lo.inf(&Vec3::from(*v)), hi.sup(&Vec3::from(*v))),
+                );
+                let c = (lo + hi) * 0.5;
                 (sim.add_solid_mesh(&pos, &idx).map_err(wrap)?, c)
             }
         };

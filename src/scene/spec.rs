@@ -44,6 +44,8 @@ pub struct SimSpec {
     pub cell_size: Option<f32>,
     pub gravity: Option<V3>,
     pub seed: Option<u64>,
+    /// 0 = one per core; the command's --threads overrides it.
+    pub worker_count: Option<u32>,
     pub particles_per_cell: Option<u32>,
     pub flip_ratio: Option<f32>,
     /// "flip" or "apic".
