@@ -903,11 +903,19 @@ SpumeStatus spume_sim_create(const struct SpumeSimDesc *desc, struct SpumeSim **
  * fields, camera and foam parameters. `size` names one of the file's [size.NAME] tables
  * ("preview", "paper", ...) or is NULL for the base values. The file's [run] settings are for the
  * `spume` command: step with your own dt. Errors name the file, line and field. *out_sim is set on
- * success and NULL on failure.
+ * success and NULL on failure. Set a log callback with spume_sim_set_log_callback.
  */
 SpumeStatus spume_sim_create_from_scene_file(const char *path,
                                              const char *size,
                                              struct SpumeSim **out_sim);
+
+/**
+ * Sets (or with NULL clears) the log callback and its user pointer, as the desc's log_callback
+ * and log_user_data do at create: for simulations made by spume_sim_create_from_scene_file.
+ */
+SpumeStatus spume_sim_set_log_callback(struct SpumeSim *sim,
+                                       SpumeLogFn log_callback,
+                                       void *log_user_data);
 
 /**
  * Destroys a simulation and joins its worker threads. NULL is fine. Works on a poisoned handle.

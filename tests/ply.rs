@@ -39,19 +39,6 @@ fn column(v: &[Vec3], k: usize) -> Vec<f32> {
 
 const BIG: u64 = 1 << 32;
 const WATER_IDS: [u64; 5] = [0, 7, BIG + 5, u64::MAX, 0xdead_beef_1234_5678];
-const WATER_PROPS: [&str; 8] = ["x", "y", "z", "vx", "vy", "vz", "angular_speed", "id"];
-const FOAM_PROPS: [&str; 10] = [
-    "x",
-    "y",
-    "z",
-    "vx",
-    "vy",
-    "vz",
-    "life",
-    "kind",
-    "angular_speed",
-    "id",
-];
 
 fn water(n: usize) -> (Vec<Vec3>, Vec<Vec3>, Vec<f32>) {
     let x = (0..n)
@@ -91,7 +78,7 @@ fn water_round_trips_exactly() {
 
     let p = ply::read(&path).unwrap();
     assert_eq!(p.count, 5);
-    assert_eq!(p.names(), WATER_PROPS);
+    assert_eq!(p.names(), ply::WATER_PROPS);
     let types: Vec<&str> = p.props.iter().map(|p| p.0.as_str()).collect();
     assert_eq!(
         types,
@@ -103,8 +90,8 @@ fn water_round_trips_exactly() {
         .header
         .starts_with("ply\nformat binary_little_endian 1.0\ncomment "));
     for k in 0..3 {
-        assert_eq!(bits(&p.f32s(WATER_PROPS[k])), bits(&column(&x, k)));
-        assert_eq!(bits(&p.f32s(WATER_PROPS[3 + k])), bits(&column(&v, k)));
+        assert_eq!(bits(&p.f32s(ply::WATER_PROPS[k])), bits(&column(&x, k)));
+        assert_eq!(bits(&p.f32s(ply::WATER_PROPS[3 + k])), bits(&column(&v, k)));
     }
     assert_eq!(bits(&p.f32s("angular_speed")), bits(&w));
     let low: Vec<i64> = WATER_IDS
@@ -137,14 +124,17 @@ fn foam_round_trips_exactly() {
 
     let p = ply::read(&path).unwrap();
     assert_eq!(p.count, f.len());
-    assert_eq!(p.names(), FOAM_PROPS);
+    assert_eq!(p.names(), ply::FOAM_PROPS);
     assert_eq!(p.type_of("kind"), Some("uchar"));
     assert_eq!(p.type_of("id"), Some("uint"));
     assert_eq!(p.type_of("life"), Some("float"));
     assert_eq!(p.record_size(), 9 * 4 + 1);
     for k in 0..3 {
-        assert_eq!(bits(&p.f32s(FOAM_PROPS[k])), bits(&column(&f.x, k)));
-        assert_eq!(bits(&p.f32s(FOAM_PROPS[3 + k])), bits(&column(&f.v, k)));
+        assert_eq!(bits(&p.f32s(ply::FOAM_PROPS[k])), bits(&column(&f.x, k)));
+        assert_eq!(
+            bits(&p.f32s(ply::FOAM_PROPS[3 + k])),
+            bits(&column(&f.v, k))
+        );
     }
     assert_eq!(bits(&p.f32s("life")), bits(&f.life));
     assert_eq!(p.i64s("kind"), [0, 1, 2, 3, 3, 0]);
@@ -224,8 +214,8 @@ fn empty_sets_write_valid_files() {
     let w = ply::read(d.join("w.ply")).unwrap();
     let f = ply::read(d.join("f.ply")).unwrap();
     assert_eq!((w.count, f.count), (0, 0));
-    assert_eq!(w.names(), WATER_PROPS);
-    assert_eq!(f.names(), FOAM_PROPS);
+    assert_eq!(w.names(), ply::WATER_PROPS);
+    assert_eq!(f.names(), ply::FOAM_PROPS);
     assert!(w.header.contains("\nelement vertex 0\n"));
     assert_eq!(
         std::fs::metadata(d.join("f.ply")).unwrap().len() as usize,

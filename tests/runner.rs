@@ -64,20 +64,6 @@ fn stats(dir: &Path) -> Vec<String> {
         .collect()
 }
 
-const WATER_PROPS: [&str; 8] = ["x", "y", "z", "vx", "vy", "vz", "angular_speed", "id"];
-const FOAM_PROPS: [&str; 10] = [
-    "x",
-    "y",
-    "z",
-    "vx",
-    "vy",
-    "vz",
-    "life",
-    "kind",
-    "angular_speed",
-    "id",
-];
-
 #[test]
 fn every_preset_runs_20_tiny_frames_and_writes_what_it_promises() {
     let list = spume().arg("scenes").output().unwrap();
@@ -115,8 +101,8 @@ fn every_preset_runs_20_tiny_frames_and_writes_what_it_promises() {
             assert_eq!(field(line, "frame") as u32, f);
             let w = ply::read(dir.join(format!("water_{f:04}.ply"))).unwrap();
             let fo = ply::read(dir.join(format!("foam_{f:04}.ply"))).unwrap();
-            assert_eq!(w.names(), WATER_PROPS, "{name}");
-            assert_eq!(fo.names(), FOAM_PROPS, "{name}");
+            assert_eq!(w.names(), ply::WATER_PROPS, "{name}");
+            assert_eq!(fo.names(), ply::FOAM_PROPS, "{name}");
             assert_eq!(w.count as f64, field(line, "water"), "{name} frame {f}");
             assert_eq!(fo.count as f64, field(line, "foam"), "{name} frame {f}");
             assert!(w.count > 0, "{name}: water exported");

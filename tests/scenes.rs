@@ -263,6 +263,28 @@ fn the_c_api_creates_from_a_scene_file() {
     let st = unsafe { spume_sim_create_from_scene_file(g.as_ptr(), std::ptr::null(), &mut sim) };
     assert_eq!(st, SPUME_OK);
     assert!(!sim.is_null());
+    // A log callback set after create hears about a rejected call.
+    extern "C" fn count(user: *mut std::ffi::c_void, _level: u32, _msg: *const std::ffi::c_char) {
+        // SAFETY: the test passes a pointer to a live AtomicU32.
+        unsafe { &*(user as *const std::sync::atomic::AtomicU32) }
+            .fetch_add(1, std::sync::atomic::Ordering::SeqCst);
+    }
+    let calls = std::sync::atomic::AtomicU32::new(0);
+    // SAFETY: a live handle; `calls` outlives it.
+    let st = unsafe {
+        spume_sim_set_log_callback(
+            sim,
+            Some(count),
+            &calls as *const _ as *mut std::ffi::c_void,
+        )
+    };
+    assert_eq!(st, SPUME_OK);
+    // SAFETY: a live handle.
+    assert_eq!(
+        unsafe { spume_sim_step(sim, -1.0) },
+        SPUME_ERR_INVALID_ARGUMENT
+    );
+    assert_eq!(calls.load(std::sync::atomic::Ordering::SeqCst), 1);
     // SAFETY: a live handle.
     assert_eq!(unsafe { spume_sim_step(sim, 0.005) }, SPUME_OK);
     // SAFETY: destroyed once.

@@ -973,17 +973,21 @@ pub unsafe extern "C" fn spume_sim_create(
                 return Err(e);
             }
         };
-        let h = Box::new(SpumeSim {
-            sim,
-            poisoned: Cell::new(false),
-            last_error: RefCell::new(CString::default()),
-            generation: 1,
-            log: c.log_callback,
-            log_user: c.log_user_data,
-        });
-        *out = Box::into_raw(h);
+        *out = into_handle(sim, c.log_callback, c.log_user_data);
         Ok(())
     })
+}
+
+/// A new handle owning `sim` (freed by spume_sim_destroy).
+fn into_handle(sim: Simulation, log: SpumeLogFn, log_user: *mut c_void) -> *mut SpumeSim {
+    Box::into_raw(Box::new(SpumeSim {
+        sim,
+        poisoned: Cell::new(false),
+        last_error: RefCell::new(CString::default()),
+        generation: 1,
+        log,
+        log_user,
+    }))
 }
 
 fn c_str_arg<'a>(p: *const c_char, name: &str) -> Call<&'a str> {
@@ -1001,7 +1005,7 @@ fn c_str_arg<'a>(p: *const c_char, name: &str) -> Call<&'a str> {
 /// fields, camera and foam parameters. `size` names one of the file's [size.NAME] tables
 /// ("preview", "paper", ...) or is NULL for the base values. The file's [run] settings are for the
 /// `spume` command: step with your own dt. Errors name the file, line and field. *out_sim is set on
-/// success and NULL on failure.
+/// success and NULL on failure. Set a log callback with spume_sim_set_log_callback.
 #[no_mangle]
 pub unsafe extern "C" fn spume_sim_create_from_scene_file(
     path: *const c_char,
@@ -1022,17 +1026,25 @@ pub unsafe extern "C" fn spume_sim_create_from_scene_file(
         };
         let scene = crate::scene::Scene::from_file(path)?;
         let built = scene.build(size)?;
-        let h = Box::new(SpumeSim {
-            sim: built.sim,
-            poisoned: Cell::new(false),
-            last_error: RefCell::new(CString::default()),
-            generation: 1,
-            log: None,
-            log_user: std::ptr::null_mut(),
-        });
-        *out = Box::into_raw(h);
+        *out = into_handle(built.sim, None, std::ptr::null_mut());
         Ok(())
     })
+}
+
+/// Sets (or with NULL clears) the log callback and its user pointer, as the desc's log_callback
+/// and log_user_data do at create: for simulations made by spume_sim_create_from_scene_file.
+#[no_mangle]
+pub unsafe extern "C" fn spume_sim_set_log_callback(
+    sim: *mut SpumeSim,
+    log_callback: SpumeLogFn,
+    log_user_data: *mut c_void,
+) -> SpumeStatus {
+    let r = with_sim_mut(sim, |s| {
+        s.log = log_callback;
+        s.log_user = log_user_data;
+        Ok(())
+    });
+    finish(sim, r)
 }
 
 /// Destroys a simulation and joins its worker threads. NULL is fine. Works on a poisoned handle.

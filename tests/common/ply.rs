@@ -210,3 +210,20 @@ impl Ply {
         (0..self.count).map(|i| [x[i], y[i], z[i]]).collect()
     }
 }
+
+/// The attributes spume's exports promise, in order (README "Particle exports").
+#[allow(dead_code)]
+pub const WATER_PROPS: [&str; 8] = ["x", "y", "z", "vx", "vy", "vz", "angular_speed", "id"];
+#[allow(dead_code)]
+pub const FOAM_PROPS: [&str; 10] = [
+    "x",
+    "y",
+    "z",
+    "vx",
+    "vy",
+    "vz",
+    "life",
+    "kind",
+    "angular_speed",
+    "id",
+];
