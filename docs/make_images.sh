@@ -18,3 +18,7 @@ for p in u-corridor dam-break still-tank; do
   last=$(ls out/docs/$p/frame_*.png | tail -1)
   cp "$last" "docs/$p.png"
 done
+# The benchmark scene has only its base size: its last of 60 steps.
+./target/release/spume run db128 --size base --png --out out/docs/db128 2> out/docs/db128.log
+tail -1 out/docs/db128.log
+cp "$(ls out/docs/db128/frame_*.png | tail -1)" docs/db128.png
