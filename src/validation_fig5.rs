@@ -194,25 +194,24 @@ pub struct BlobRun {
 }
 
 impl BlobRun {
-    /// L / L0 at the record nearest to time `t`.
-    pub fn ratio_at(&self, t: f32) -> f64 {
-        let i = self
-            .times
+    /// Index of the record nearest to time `t`.
+    fn index_at(&self, t: f32) -> usize {
+        self.times
             .iter()
             .enumerate()
             .min_by(|a, b| (a.1 - t).abs().total_cmp(&(b.1 - t).abs()))
-            .map_or(0, |(i, _)| i);
+            .map_or(0, |(i, _)| i)
+    }
+
+    /// L / L0 at the record nearest to time `t`.
+    pub fn ratio_at(&self, t: f32) -> f64 {
+        let i = self.index_at(t);
         self.l_ratio.get(i).copied().unwrap_or(f64::NAN)
     }
 
     /// Stored spin / L0 at the record nearest to time `t`.
     pub fn spin_at(&self, t: f32) -> f64 {
-        let i = self
-            .times
-            .iter()
-            .enumerate()
-            .min_by(|a, b| (a.1 - t).abs().total_cmp(&(b.1 - t).abs()))
-            .map_or(0, |(i, _)| i);
+        let i = self.index_at(t);
         self.spin_ratio.get(i).copied().unwrap_or(f64::NAN)
     }
 

@@ -121,19 +121,9 @@ fn e2s(e: Error) -> String {
     e.message
 }
 
-/// Writes a file through `<path>.tmp` and a rename, so an interrupted run leaves no half file.
+/// `spume::io::write_atomic` with the error as the command prints it.
 fn atomic(path: &Path, write: impl FnOnce(&Path) -> spume::Result<()>) -> Result<(), String> {
-    let tmp = path.with_extension(format!(
-        "{}.tmp",
-        path.extension().and_then(|e| e.to_str()).unwrap_or("")
-    ));
-    let r = write(&tmp).map_err(e2s).and_then(|_| {
-        std::fs::rename(&tmp, path).map_err(|e| format!("cannot write {}: {e}", path.display()))
-    });
-    if r.is_err() {
-        let _ = std::fs::remove_file(&tmp);
-    }
-    r
+    spume::io::write_atomic(path, write).map_err(e2s)
 }
 
 struct Outputs {
@@ -365,9 +355,11 @@ fn write_frame(
                     },
                     ..Default::default()
                 };
-                let with = render_frame(cam, water.positions, sim.foam(), None, &plain);
+                // Outside comparison mode the frame above is already the left half.
+                let with = (mode == ColorMode::Comparison)
+                    .then(|| render_frame(cam, water.positions, sim.foam(), None, &plain));
                 let without = render_frame(cam, water.positions, b, None, &plain);
-                let both = Image::side_by_side(&with, &without, 4);
+                let both = Image::side_by_side(with.as_ref().unwrap_or(&img), &without, 4);
                 atomic(&out.join(format!("compare_{frame:04}.png")), |p| {
                     both.write_png(p)
                 })?;

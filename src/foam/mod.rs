@@ -165,15 +165,13 @@ impl FoamStage {
         }
         // Bins of one kernel support (Eq. 11, 15): a support-radius query then visits 27 bins of
         // about 5 water particles instead of 27 grid cells of 8.
-        let support = AngularStage::support(
-            frame,
-            &AngularParams {
-                alpha: p.alpha,
-                inertia_k: p.inertia_k,
-                support: p.support,
-                velocity_limit: p.velocity_limit,
-            },
-        );
+        let ap = AngularParams {
+            alpha: p.alpha,
+            inertia_k: p.inertia_k,
+            support: p.support,
+            velocity_limit: p.velocity_limit,
+        };
+        let support = AngularStage::support(frame, &ap);
         let grid = NeighborGrid::build_near(
             exec,
             frame.positions,
@@ -186,12 +184,6 @@ impl FoamStage {
         advect::classify(exec, &mut self.set, frame, &grid);
         advect::advect(exec, &mut self.set, frame, &grid, p, dt);
         tm.advect_ms = ms(t0);
-        let ap = AngularParams {
-            alpha: p.alpha,
-            inertia_k: p.inertia_k,
-            support: p.support,
-            velocity_limit: p.velocity_limit,
-        };
         let angular_on = p.angular_momentum || p.compare_baseline;
         let t0 = Instant::now();
         if angular_on {

@@ -7,10 +7,9 @@
 use crate::error::{Error, ErrorKind, Result};
 use crate::foam::FoamSet;
 use crate::math::Vec3;
-use std::ffi::OsString;
 use std::fs::File;
 use std::io::{BufWriter, Write};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 /// Bytes of records encoded per write.
 const CHUNK_BYTES: usize = 256 * 1024;
@@ -160,19 +159,14 @@ impl Column<'_> {
 /// line. Lengths and names are checked before any file is created.
 pub fn write_ply(path: &Path, comment: &str, columns: &[Column]) -> Result<()> {
     let header = header(path, comment, columns)?;
-    let tmp = tmp_path(path)?;
-    let io = |what: &str, p: &Path, e: std::io::Error| {
-        Error::new(ErrorKind::Io, format!("cannot {what} {}: {e}", p.display()))
-    };
-    let written = write_body(&tmp, &header, columns).map_err(|e| io("write", &tmp, e));
-    let done = written.and_then(|()| {
-        std::fs::rename(&tmp, path)
-            .map_err(|e| io(&format!("rename {} to", tmp.display()), path, e))
-    });
-    if done.is_err() {
-        let _ = std::fs::remove_file(&tmp);
-    }
-    done
+    super::write_atomic(path, |tmp| {
+        write_body(tmp, &header, columns).map_err(|e| {
+            Error::new(
+                ErrorKind::Io,
+                format!("cannot write {}: {e}", tmp.display()),
+            )
+        })
+    })
 }
 
 /// Validates the columns and builds the ASCII header.
@@ -219,16 +213,6 @@ fn header(path: &Path, comment: &str, columns: &[Column]) -> Result<String> {
     }
     h.push_str("end_header\n");
     Ok(h)
-}
-
-/// `<path>.tmp`, next to `path`.
-fn tmp_path(path: &Path) -> Result<PathBuf> {
-    let name = path.file_name().ok_or_else(|| {
-        Error::invalid(format!("{} does not name a file to write", path.display()))
-    })?;
-    let mut tmp = OsString::from(name);
-    tmp.push(".tmp");
-    Ok(path.with_file_name(tmp))
 }
 
 fn write_body(tmp: &Path, header: &str, columns: &[Column]) -> std::io::Result<()> {

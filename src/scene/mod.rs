@@ -178,6 +178,26 @@ impl Scene {
         Error::new(kind, format!("{}{at}: field `{path}`: {msg}", self.origin))
     }
 
+    /// Refuses a field given to `path` that its kind (`what`, e.g. "box solid") does not take.
+    fn only_fields(
+        &self,
+        path: &str,
+        what: &str,
+        given: &[(&str, bool)],
+        takes: &[&str],
+    ) -> Result<()> {
+        match given.iter().find(|(f, g)| *g && !takes.contains(f)) {
+            None => Ok(()),
+            Some((f, _)) => Err(self.err(
+                &format!("{path}.{f}"),
+                format!(
+                    "a {what} does not take `{f}` (it takes {})",
+                    takes.join(", ")
+                ),
+            )),
+        }
+    }
+
     /// Checks what can be checked without building (kinds, fields that belong together).
     fn check(&self) -> Result<()> {
         let s = &self.spec;
@@ -210,17 +230,7 @@ impl Scene {
                     ))
                 }
             };
-            for (f, g) in given {
-                if g && !takes.contains(&f) {
-                    return Err(self.err(
-                        &format!("{p}.{f}"),
-                        format!(
-                            "a {kind} solid does not take `{f}` (it takes {})",
-                            takes.join(", ")
-                        ),
-                    ));
-                }
-            }
+            self.only_fields(&p, &format!("{kind} solid"), &given, takes)?;
             if so.spin.is_some() && so.keys.is_some() {
                 return Err(self.err(&format!("{p}.keys"), "give `spin` or `keys`, not both"));
             }
@@ -248,17 +258,7 @@ impl Scene {
                     ))
                 }
             };
-            for (f, g) in given {
-                if g && !takes.contains(&f) {
-                    return Err(self.err(
-                        &format!("{p}.{f}"),
-                        format!(
-                            "a {shape} emitter does not take `{f}` (it takes {})",
-                            takes.join(", ")
-                        ),
-                    ));
-                }
-            }
+            self.only_fields(&p, &format!("{shape} emitter"), &given, takes)?;
             if e.spin.is_some() && e.keys.is_some() {
                 return Err(self.err(&format!("{p}.keys"), "give `spin` or `keys`, not both"));
             }
@@ -295,14 +295,7 @@ impl Scene {
                     ))
                 }
             };
-            for (fname, g) in given {
-                if g && !takes.contains(&fname) {
-                    return Err(self.err(
-                        &format!("{p}.{fname}"),
-                        format!("a {kind} force does not take `{fname}`"),
-                    ));
-                }
-            }
+            self.only_fields(&p, &format!("{kind} force"), &given, takes)?;
         }
         if let Some(c) = &s.camera {
             let look = [
