@@ -2,14 +2,10 @@
 
 use spume::{SimDesc, Simulation};
 
-/// (T, Z) pairs of the experiment, read from the shared reference data.
+/// (T, Z) pairs of the experiment, from `tests/data/martin_moyce_1952.csv` (Martin & Moyce 1952,
+/// Fig. 3; the file names its source).
 fn martin_moyce() -> Vec<(f32, f32)> {
-    let path = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../shared/reference/martin_moyce_1952.csv"
-    );
-    let text = std::fs::read_to_string(path)
-        .expect("reference data ../shared/reference/martin_moyce_1952.csv");
+    let text = include_str!("data/martin_moyce_1952.csv");
     text.lines()
         .filter(|l| !l.starts_with('#') && !l.starts_with('T'))
         .filter_map(|l| {
