@@ -1,10 +1,18 @@
 //! Angular momentum of water particles and its transfer to foam (the paper's Sec. 3.2).
 //!
-//! - Eq. 11: torque from neighbours' forces, tau_p = sum_np (r_np x (f_np - f_mean)) W(p, np);
+//! - Eq. 11: torque from neighbours' forces, tau_p = sum_np (x_np - x_p) x f_np W(p, np);
 //! - Eq. 12: L_p(n+1) = L_p(n) + tau_p dt, carried with the particle;
 //! - Eq. 13: omega_p = L_p / I_p, I_p = k m_p h^2;
 //! - Eq. 14: omega_pf = ((x_f - x_p) x (v_f - v_p)) / |x_f - x_p|^2;
 //! - Eq. 15: v_f(n+1) = v_f* + alpha sum_p (omega_p - omega_pf) x (x_f - x_p) W_pf.
+//!
+//! One reading of Eq. 11 for the whole library (this 3D stage and the 2D Fig. 5 validation):
+//! `torque(r, f) = r x f` with r = x_np - x_p, the lever from the particle's centre to the point
+//! where the force acts, as Sec. 3.2.1 defines tau = r x f one sentence before Eq. 11 (the printed
+//! x_p - x_np contradicts that sentence). f_np is the force acting at the neighbour: here, on a FLIP
+//! grid with no pair forces, the neighbour's non-gravitational force minus the neighbourhood's
+//! mean; in Fig. 5's SPH, the pair force that np applies to p. Either way a particle spins the way
+//! the forces around it turn the water (tested against an analytic rigid angular acceleration).
 //!
 //! Choices, each for a stated reason:
 //! - W is the poly6 kernel shape of Mueller et al. 2003 (smooth, compact, no square root) with support
@@ -14,19 +22,18 @@
 //! - Eq. 11-13 run for the water particles in the grid cells within one support of a foam particle
 //!   (where omega is used, Eq. 15); elsewhere L is held as it is, riding with the particle.
 //!   This keeps the cost proportional to the foam, not to the whole water body.
-//! - f_np is the non-gravitational force the water core keeps (pressure, solids, force fields), and
-//!   the neighbourhood's weighted mean force is subtracted: a uniform force (the pressure that holds
-//!   still water up, which is one-sided at the surface and at walls) then gives no torque at all, and
-//!   what remains is the curl of the force field: tau_p / m = M curl a, M the weighted mean of
-//!   |r|^2 / 3.
-//! - r_np = x_np - x_p, the torque of the neighbour's force about p. Eq. 11 as printed has
-//!   x_p - x_np, which turns the foam against the water's own vorticity; the sign here turns it with.
+//! - Subtracting the neighbourhood's weighted mean force: a uniform force (the pressure that holds
+//!   still water up, one-sided at the surface and at walls) then gives no torque at all, and what
+//!   remains is the curl of the force field: tau_p / m = M curl a, M the weighted mean of |r|^2 / 3.
 //! - I_p = k m_p h^2: the paper's I = k m is in its own length units; h, the kernel support, makes
 //!   omega an angular velocity (1/s) at any scale (k = 1/30 gives d omega / dt of a few times
 //!   curl a / 2, the rotation of the fluid, exaggerated, as the paper intends).
-//! - Eq. 15 is applied to foam carried by the water (wave and surface foam, bubbles); its change of
-//!   velocity is capped at `velocity_limit` times the local water speed, so no foam outruns the
-//!   water by more than that at any alpha.
+//! - Eq. 15 is applied to foam carried by the water; its change of velocity is capped at
+//!   `velocity_limit` times the local water speed. For foam on the surface (wave and surface foam)
+//!   it acts in the surface's tangent plane (normal: from the water neighbours' weighted centre to
+//!   the foam): the rolling the paper shows at crests moves foam along the surface, and the
+//!   component along the normal would only push surface foam under the water, where it becomes a
+//!   bubble.
 
 use crate::frame::WaterFrame;
 use crate::math::Vec3;
@@ -44,6 +51,23 @@ pub struct AngularParams {
     pub support: f32,
     /// Largest |delta v| of Eq. 15 as a multiple of the local water speed.
     pub velocity_limit: f32,
+}
+
+/// Eq. 11's term: the torque about a particle of a force `f` acting at lever `r` = x_np - x_p.
+#[inline]
+pub fn torque(r: &Vec3, f: &Vec3) -> Vec3 {
+    r.cross(f)
+}
+
+/// How Eq. 15 applies to one foam particle.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Transfer {
+    /// Not applied (spray; the comparison set).
+    None,
+    /// The whole velocity change (bubbles; the 2D Fig. 9 validation).
+    Full,
+    /// Its component in the surface's tangent plane (wave and surface foam).
+    Tangent,
 }
 
 /// The smooth SPH kernel shape of Mueller et al. 2003 ("poly6"), (1 - q^2)^3 on q = r / h
@@ -149,7 +173,7 @@ impl AngularStage {
                         wsum += w;
                         fsum += f[j] * w;
                         rw += r * w;
-                        acc += r.cross(&f[j]) * w;
+                        acc += torque(&r, &f[j]) * w;
                     }
                 });
                 if wsum > 0.0 {
@@ -170,9 +194,9 @@ impl AngularStage {
         self.watermark = ids.iter().copied().max().map_or(mark, |m| m + 1).max(mark);
     }
 
-    /// Eq. 14-15 on foam velocities `v` (v_f*, after the per-kind advection), and the angular speed
-    /// of each foam particle's water neighbourhood. Returns the velocity changes applied (for the
-    /// position update).
+    /// Eq. 14-15 on foam velocities `v` (v_f*, after the per-kind advection), as `apply` says for
+    /// each particle, and the angular speed of each foam particle's water neighbourhood. Returns the
+    /// velocity changes applied (for the position update).
     #[allow(clippy::too_many_arguments)]
     pub fn transfer(
         &self,
@@ -182,7 +206,7 @@ impl AngularStage {
         p: &AngularParams,
         xf: &[Vec3],
         v: &mut [Vec3],
-        apply: &[bool],
+        apply: &[Transfer],
         speed: &mut [f32],
     ) -> Vec<Vec3> {
         let h = Self::support(frame, p);
@@ -195,6 +219,7 @@ impl AngularStage {
                 let i = s + o;
                 let (x, vf) = (xf[i], vc[o]);
                 let (mut sum, mut wsum, mut spd) = (Vec3::zeros(), 0.0f32, 0.0f32);
+                let mut out = Vec3::zeros();
                 grid.for_each_candidate(&x, h, |j| {
                     let j = j as usize;
                     let d = x - xw[j];
@@ -205,6 +230,7 @@ impl AngularStage {
                     }
                     wsum += w;
                     spd += om[j].norm() * w;
+                    out += d * w;
                     // Eq. 14, with |d|^2 kept above (0.1 h)^2.
                     let w_pf = d.cross(&(vf - vw[j])) / d2.max(min_d2);
                     sum += (om[j] - w_pf).cross(&d) * w;
@@ -214,12 +240,21 @@ impl AngularStage {
                     continue;
                 }
                 sc[o] = spd / wsum;
-                if !apply[i] {
+                if apply[i] == Transfer::None {
                     continue;
                 }
-                // Eq. 15, weights normalised, capped relative to the water's speed at the foam.
+                // Eq. 15, weights normalised.
+                let mut d = sum / wsum * p.alpha;
+                // On the surface: its tangent plane, where the neighbours' centre is off the foam
+                // by a tenth of the support or more (a surface to speak of).
+                let n = out / wsum;
+                if apply[i] == Transfer::Tangent && n.norm_squared() > 0.01 * h * h {
+                    let n = n.normalize();
+                    d -= n * n.dot(&d);
+                }
+                // Capped relative to the water's speed at the foam.
                 let cap = p.velocity_limit * frame.velocity_field.sample(&x).norm();
-                let d = (sum / wsum * p.alpha).cap_magnitude(cap);
+                let d = d.cap_magnitude(cap);
                 if d.iter().all(|c| c.is_finite()) {
                     vc[o] += d;
                     dc[o] = d;
@@ -233,6 +268,103 @@ impl AngularStage {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::frame::{Boundary, VelocityField};
+    use crate::math::rng::{hash4, unit3};
+
+    struct Still;
+    impl VelocityField for Still {
+        fn sample(&self, _: &Vec3) -> Vec3 {
+            Vec3::zeros()
+        }
+    }
+    impl Boundary for Still {
+        fn keep_inside(&self, _: &mut [Vec3], _: &mut [Vec3]) {}
+    }
+
+    /// Eq. 11-13 against an analytic case: a rigid angular acceleration a = eps x (x - c) (curl
+    /// 2 eps, the force field that spins water up as a rigid body). Each particle must spin up
+    /// along +eps (the water's own sense; the printed lever x_p - x_np gives -eps), by
+    /// omega = (2/3) <|r|^2> / (k h^2) eps dt, <|r|^2> = 0.2727 h^2 the poly6-weighted mean of a
+    /// full neighbourhood (int r^4 W / int r^2 W over the unit ball).
+    #[test]
+    fn torque_spins_particles_with_a_rigid_angular_acceleration() {
+        let exec = Exec::new(1).unwrap();
+        let s = 0.05f32;
+        let n = 20usize;
+        let mut x = Vec::new();
+        for k in 0..n {
+            for j in 0..n {
+                for i in 0..n {
+                    let q = unit3(hash4(7, i as u64, j as u64, k as u64));
+                    let jitter = Vec3::new(q[0] - 0.5, q[1] - 0.5, q[2] - 0.5) * (0.3 * s);
+                    x.push(Vec3::new(i as f32, j as f32, k as f32) * s + jitter);
+                }
+            }
+        }
+        let c = Vec3::repeat(0.5 * s * (n - 1) as f32);
+        let eps = Vec3::new(0.0, 2.0, 0.0);
+        let m = 0.1f32;
+        let f: Vec<Vec3> = x.iter().map(|p| eps.cross(&(p - c)) * m).collect();
+        let zeros = vec![Vec3::zeros(); x.len()];
+        let acc = vec![0.0f32; x.len()];
+        let ids: Vec<u64> = (0..x.len() as u64).collect();
+        // Particle radius as the solver defines it at one particle a cell of size s.
+        let radius = 0.5 * 3f32.sqrt() * s;
+        let (lo, hi) = (Vec3::repeat(-s), Vec3::repeat(s * n as f32));
+        let frame = WaterFrame {
+            positions: &x,
+            velocities: &zeros,
+            prev_velocities: &zeros,
+            forces: &f,
+            accelerations: &acc,
+            ids: &ids,
+            particle_mass: m,
+            particle_radius: radius,
+            cell_size: s,
+            dt: 0.01,
+            gravity: Vec3::zeros(),
+            velocity_field: &Still,
+            boundary: &Still,
+            near_surface: &[],
+            domain_min: lo,
+            domain_max: hi,
+        };
+        let p = AngularParams {
+            alpha: 10.0,
+            inertia_k: 1.0 / 30.0,
+            // A well-resolved kernel (about 170 neighbours), where the lattice sum approaches the
+            // integral: at the default 2 radii (about 22) a particle's empty centre raises
+            // <|r|^2> by 40%.
+            support: 4.0,
+            velocity_limit: 1.0,
+        };
+        let h = AngularStage::support(&frame, &p);
+        let grid = NeighborGrid::build(&exec, &x, h, lo, hi);
+        let mut l = vec![Vec3::zeros(); x.len()];
+        let mut stage = AngularStage::default();
+        let foam: Vec<&[Vec3]> = vec![&x];
+        stage.update(&exec, &frame, &grid, &mut l, &foam, &p, frame.dt);
+        let expect = 2.0 / 3.0 * 0.2727 / p.inertia_k * eps.y * frame.dt;
+        let inner: Vec<usize> = (0..x.len())
+            .filter(|&i| (x[i] - c).amax() < c.x - 1.5 * h)
+            .collect();
+        assert!(inner.len() > 300, "{} interior particles", inner.len());
+        let mean = inner.iter().map(|&i| stage.omega[i]).sum::<Vec3>() / inner.len() as f32;
+        let along = inner.iter().filter(|&&i| stage.omega[i].y > 0.0).count();
+        println!(
+            "omega {mean:?}, expected ({expect}) along y; {along}/{} along +eps",
+            inner.len()
+        );
+        // The lattice sum of |r|^2 W differs from the integral by a few percent and the jitter
+        // scatters single particles: 10% on the mean, 95% of particles along +eps.
+        assert!((mean.y / expect - 1.0).abs() < 0.10, "{mean:?} vs {expect}");
+        assert!(mean.x.abs() < 0.05 * expect && mean.z.abs() < 0.05 * expect);
+        assert!(
+            along * 100 >= 95 * inner.len(),
+            "{along} of {}",
+            inner.len()
+        );
+    }
 
     #[test]
     fn kernel_is_smooth_and_compact() {

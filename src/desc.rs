@@ -75,8 +75,9 @@ pub struct FoamParams {
     pub projective_spacing: f32,
     /// Curvature flow iterations on the depth map (Eq. 9). Default 16.
     pub curvature_iterations: u32,
-    /// Foam particles born per m^2 of candidate surface per second at full Weber potential.
-    /// Default 20000.
+    /// Foam births at full Weber potential, as the depth (m) of surface water under the candidate
+    /// region whose particle count is born as foam each second (m/s): births = potential x area x
+    /// spawn_rate x dt / (one water particle's volume). Default 1.
     pub spawn_rate: f32,
     /// Weber numbers between which the spawn potential rises from 0 to 1 (Ihmsen's clamp).
     /// Defaults 20 and 2000.
@@ -116,12 +117,12 @@ impl Default for FoamParams {
             inertia_k: 1.0 / 30.0,
             projective_spacing: 2.0,
             curvature_iterations: 16,
-            spawn_rate: 20000.0,
+            spawn_rate: 1.0,
             weber_min: 20.0,
             weber_max: 2000.0,
             lifetime: 3.0,
             momentum_gain: 0.5,
-            max_screen_density: 16,
+            max_screen_density: 0,
             spray_drag: 0.5,
             bubble_buoyancy: 2.0,
             bubble_drag: 0.8,

@@ -95,18 +95,51 @@ impl NeighborGrid {
         g
     }
 
+    /// Flags the cells within `reach` cells (a cube) of a cell holding one of `pts`: the cells that
+    /// hold points, then a separable dilation along x, y and z (linear in the cells, however
+    /// many points share one).
     fn mark(&self, m: &mut [bool], pts: &[Vec3], radius: f32) {
         let reach = (radius * self.inv_h).ceil().max(1.0) as usize;
+        let mut seed = vec![false; m.len()];
         for p in pts {
-            let [i, j, k] = self.coords(p);
-            for kk in k.saturating_sub(reach)..(k + reach + 1).min(self.n[2]) {
-                for jj in j.saturating_sub(reach)..(j + reach + 1).min(self.n[1]) {
-                    let row = self.n[0] * (jj + self.n[1] * kk);
-                    for ii in i.saturating_sub(reach)..(i + reach + 1).min(self.n[0]) {
-                        m[row + ii] = true;
+            seed[self.cell_of(p)] = true;
+        }
+        let [nx, ny, nz] = self.n;
+        let strides = [1, nx, nx * ny];
+        let lens = [nx, ny, nz];
+        let mut next = vec![false; m.len()];
+        for a in 0..3 {
+            let (st, len) = (strides[a], lens[a]);
+            next.iter_mut().for_each(|v| *v = false);
+            for base in 0..m.len() {
+                // Walk each line along axis a once, from its first cell.
+                if (base / st) % len != 0 {
+                    continue;
+                }
+                // Distance (in cells) since the last seed, forward then backward.
+                let mut last: Option<usize> = None;
+                for t in 0..len {
+                    if seed[base + t * st] {
+                        last = Some(t);
+                    }
+                    if last.is_some_and(|l| t - l <= reach) {
+                        next[base + t * st] = true;
+                    }
+                }
+                let mut last: Option<usize> = None;
+                for t in (0..len).rev() {
+                    if seed[base + t * st] {
+                        last = Some(t);
+                    }
+                    if last.is_some_and(|l| l - t <= reach) {
+                        next[base + t * st] = true;
                     }
                 }
             }
+            std::mem::swap(&mut seed, &mut next);
+        }
+        for (v, s) in m.iter_mut().zip(&seed) {
+            *v |= *s;
         }
     }
 
@@ -174,6 +207,39 @@ impl NeighborGrid {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn marked_cells_are_those_within_reach_of_a_point() {
+        let pts: Vec<Vec3> = (0..50u64)
+            .map(|i| {
+                let u = crate::math::rng::unit3(crate::math::rng::hash4(9, 0, i, 0));
+                Vec3::new(u[0], 0.5 * u[1], u[2])
+            })
+            .collect();
+        let g = NeighborGrid::build(
+            &Exec::new(1).unwrap(),
+            &pts,
+            0.05,
+            Vec3::zeros(),
+            Vec3::new(1.0, 0.5, 1.0),
+        );
+        for r in [0.01f32, 0.05, 0.12] {
+            let m = g.cells_near(&pts, r);
+            let reach = (r * g.inv_h).ceil().max(1.0) as i64;
+            let mut brute = vec![false; m.len()];
+            for p in &pts {
+                let [i, j, k] = g.coords(p).map(|c| c as i64);
+                for kk in (k - reach).max(0)..=(k + reach).min(g.n[2] as i64 - 1) {
+                    for jj in (j - reach).max(0)..=(j + reach).min(g.n[1] as i64 - 1) {
+                        for ii in (i - reach).max(0)..=(i + reach).min(g.n[0] as i64 - 1) {
+                            brute[(ii + g.n[0] as i64 * (jj + g.n[1] as i64 * kk)) as usize] = true;
+                        }
+                    }
+                }
+            }
+            assert_eq!(m, brute, "radius {r}");
+        }
+    }
 
     #[test]
     fn counts_match_brute_force() {

@@ -516,8 +516,8 @@ impl Simulation {
         &self.foam.angular.omega
     }
 
-    /// Adds a foam particle by hand (surface foam, full lifespan); returns its id. For hosts that
-    /// seed foam themselves, and for tests of the foam kinds.
+    /// Adds a foam particle by hand (surface foam, full lifespan; in comparison mode to both sets);
+    /// returns its id. For hosts that seed foam themselves, and for tests of the foam kinds.
     pub fn add_foam(&mut self, x: impl Into<Vec3>, v: impl Into<Vec3>) -> Result<u64> {
         let (x, v) = (vec3("foam position", x)?, vec3("foam velocity", v)?);
         if self.foam.set.len() >= self.desc.foam.max_foam_particles as usize {
@@ -529,9 +529,14 @@ impl Simulation {
                 ),
             ));
         }
-        Ok(self
-            .foam
-            .push(x, v, crate::foam::SURFACE, self.desc.foam.lifetime))
+        let life = self.desc.foam.lifetime;
+        let id = self.foam.push(x, v, crate::foam::SURFACE, life);
+        // In comparison mode its twin is born in the baseline set too.
+        if self.desc.foam.compare_baseline {
+            self.foam
+                .push_baseline(x, v, crate::foam::SURFACE, life, id);
+        }
+        Ok(id)
     }
 
     /// The screen maps of the last step (None before a camera is set).

@@ -2,7 +2,7 @@
 //! wave function of Eq. 17, each holding a random angular velocity, and foam on the same initial
 //! distribution advected with and without Eq. 15. Used by the `fig9_wave` example and a test.
 
-use crate::angular::{AngularParams, AngularStage};
+use crate::angular::{AngularParams, AngularStage, Transfer};
 use crate::frame::{Boundary, VelocityField, WaterFrame};
 use crate::math::rng::{hash4, unit, unit3};
 use crate::math::Vec3;
@@ -171,7 +171,14 @@ pub fn run_wave(
         };
         // v_f* from the water, then Eq. 14-15, then the position update.
         let mut vf: Vec<Vec3> = xf.iter().map(|x| field.sample(x)).collect();
-        let apply = vec![alpha > 0.0; xf.len()];
+        let apply = vec![
+            if alpha > 0.0 {
+                Transfer::Full
+            } else {
+                Transfer::None
+            };
+            xf.len()
+        ];
         let mut speed = vec![0.0f32; xf.len()];
         stage.transfer(
             exec, &frame, &grid, &params, &xf, &mut vf, &apply, &mut speed,

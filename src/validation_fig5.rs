@@ -35,13 +35,15 @@
 //! maintaining their initial rotation momentum"; Sec. 5.1 end: "the position of water particles was
 //! updated using angular velocity"; Sec. 1: "the angular velocity must be properly integrated into
 //! the linear momentum". The reading used here, each step:
-//! 1. Eq. 11 with pair forces: tau_p = sum_np 1/2 (x_p - x_np) x f_{np <- p}, f_{np <- p} the SPH
-//!    pair force p exerts on its neighbour (the kernel is already in the pair force; 1/2 shares each
-//!    pair's torque between its two particles). With the paper's printed sign this is exactly the
-//!    angular momentum the pair forces take out of the particles' motion: summed over particles,
-//!    sum_p tau_p = -dL/dt of the base step (central forces contribute nothing). (`angular.rs`
-//!    flips the sign, but its f_np is the neighbour's total force, a different quantity; with pair
-//!    forces the flipped sign adds to the loss: L/L0 = 0.67 at 2 s against the base's 0.73.)
+//! 1. Eq. 11 in the library's one reading (`angular::torque`, see `angular.rs`): tau_p =
+//!    sum_np 1/2 (x_np - x_p) x f_{p <- np}, the lever from p to the neighbour and f_{p <- np} the
+//!    SPH pair force the neighbour applies to p (the kernel is already in the pair force; 1/2
+//!    shares each pair's torque between its two particles). This is exactly the angular momentum
+//!    the pair forces take out of the particles' motion: summed over particles, sum_p tau_p =
+//!    -dL/dt of the base step (central forces contribute nothing). Written with the force p
+//!    applies to np, f_{np <- p} = -f_{p <- np}, it is the printed (x_p - x_np) x f_np. (With the
+//!    other order, lever x_p - x_np on f_{p <- np}, it adds to the loss: L/L0 = 0.67 at 2 s against
+//!    the base's 0.73.)
 //! 2. Eq. 12: L_p += tau_p dt.
 //! 3. Eq. 13: omega_p = L_p / I_p, with I_p the moment of inertia of p's kernel neighbourhood about
 //!    its weighted centre, I_p = sum_q m w_qp |x_q - xbar_p|^2, w_qp = W(x_q - x_p) / sum W (poly6).
@@ -83,7 +85,7 @@
 //! dense cell array over the bounding box is capped by enlarging its cells, which made queries in
 //! the dense core O(N) (30-110 s for a pair of runs in trials, against 4 s now).
 
-use crate::angular::kernel_q2;
+use crate::angular::{kernel_q2, torque};
 use crate::math::rng::{hash4, unit};
 use crate::math::Vec3;
 use crate::par::Exec;
@@ -484,9 +486,9 @@ pub fn run_blob(exec: &Exec, params: BlobParams, with_method: bool) -> BlobRun {
                             / (d * d + eta2);
                         let f_ij = central + (vs[i] - vs[j]) * visc;
                         fsum += f_ij;
-                        // Eq. 11: (x_p - x_np) x f_np, f_np the force p exerts on np (-f_ij),
-                        // shared half and half between the pair.
-                        tsum += 0.5 * cross2(&r, &(-f_ij));
+                        // Eq. 11 in the library's one reading (`angular::torque`): lever
+                        // x_np - x_p, f the pair force np applies to p, shared half and half.
+                        tsum += 0.5 * torque(&(xs[j] - xs[i]), &f_ij).z;
                     }
                     fc[o] = fsum;
                     tc[o] = tsum;

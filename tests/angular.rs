@@ -276,3 +276,140 @@ fn comparison_sets_are_born_identical_then_differ() {
     );
     println!("{born} foam particles born in both sets; they part by up to {max_apart:.4} m");
 }
+
+/// A square tank of water turning as a rigid body at omega0 about +y, foam laid on its surface by
+/// hand (no camera, so nothing is spawned), comparison mode: with the method, the foam must turn
+/// with the water about the axis, at the water's own rate, and no foam may turn against it.
+#[test]
+fn rigid_tank_turns_the_foam_with_the_water() {
+    let (l, depth, omega0) = (1.0f32, 0.15f32, 2.0f32);
+    let dx = 1.0 / 32.0;
+    let mut d = SimDesc {
+        domain_max: [l, 0.4, l],
+        cell_size: dx,
+        worker_count: 2,
+        ..Default::default()
+    };
+    d.foam.compare_baseline = true;
+    let mut sim = Simulation::new(d).unwrap();
+    let axis = Vec3::new(0.5 * l, 0.0, 0.5 * l);
+    // Rigid rotation v = omega0 y x (x - axis), one column of cells at a time (exact to half a
+    // cell; the first projection makes it divergence-free).
+    let n = (l / dx).round() as usize;
+    for i in 0..n {
+        for k in 0..n {
+            let (x0, z0) = (i as f32 * dx, k as f32 * dx);
+            let r = Vec3::new(x0 + 0.5 * dx, 0.0, z0 + 0.5 * dx) - axis;
+            let v = Vec3::y().cross(&r) * omega0;
+            sim.add_fluid_box([x0, 0.0, z0], [x0 + dx, depth, z0 + dx], v)
+                .unwrap();
+        }
+    }
+    let dt = 1.0 / 60.0;
+    for _ in 0..12 {
+        sim.step(dt).unwrap();
+    }
+    // Foam on the surface in a ring 0.1..0.35 m from the axis, moving with the water there.
+    for s in 0..600u64 {
+        let u = spume::math::rng::unit3(spume::math::rng::hash4(3, s, 0, 0));
+        let (rad, th) = (0.1 + 0.25 * u[0], std::f32::consts::TAU * u[1]);
+        let r = Vec3::new(rad * th.cos(), 0.0, rad * th.sin());
+        let x = axis + r + Vec3::new(0.0, depth, 0.0);
+        sim.add_foam(x, Vec3::y().cross(&r) * omega0).unwrap();
+    }
+    // Angle about the axis (counter-clockwise about +y), and whether a point is in the ring.
+    let angle = |x: &Vec3| (-(x.z - axis.z)).atan2(x.x - axis.x);
+    let in_ring = |x: &Vec3| {
+        let r = ((x.x - axis.x).powi(2) + (x.z - axis.z).powi(2)).sqrt();
+        (0.1..0.35).contains(&r)
+    };
+    let snapshot = |f: &spume::foam::FoamSet| -> std::collections::HashMap<u64, f32> {
+        (0..f.len())
+            .filter(|&i| f.kind[i] != spume::foam::SPRAY && in_ring(&f.x[i]))
+            .map(|i| (f.id[i], angle(&f.x[i])))
+            .collect()
+    };
+    // Each 10 steps (1/6 s, a third of a radian): the angle every foam particle turned, as a rate.
+    let window = 10;
+    let turned = |before: &std::collections::HashMap<u64, f32>, f: &spume::foam::FoamSet| {
+        let mut rates = Vec::new();
+        for (id, a1) in snapshot(f) {
+            if let Some(a0) = before.get(&id) {
+                let mut da = a1 - a0;
+                if da > std::f32::consts::PI {
+                    da -= std::f32::consts::TAU;
+                } else if da < -std::f32::consts::PI {
+                    da += std::f32::consts::TAU;
+                }
+                rates.push(da / (window as f32 * dt));
+            }
+        }
+        rates
+    };
+    let (mut with, mut base) = (Vec::new(), Vec::new());
+    let mut water = Vec::new();
+    for _ in 0..6 {
+        let b0 = snapshot(&sim.foam().clone());
+        let c0 = snapshot(sim.baseline_foam().expect("comparison mode"));
+        let wf = sim.water();
+        let w0: Vec<(u64, f32)> = (0..wf.len())
+            .filter(|&i| in_ring(&wf.positions[i]) && wf.positions[i].y > depth - 2.0 * dx)
+            .map(|i| (wf.ids[i], angle(&wf.positions[i])))
+            .collect();
+        let w0: std::collections::HashMap<u64, f32> = w0.into_iter().collect();
+        for _ in 0..window {
+            sim.step(dt).unwrap();
+        }
+        with.extend(turned(&b0, sim.foam()));
+        base.extend(turned(&c0, sim.baseline_foam().unwrap()));
+        // The water near the surface in the same ring, by id.
+        let wf = sim.water();
+        for i in 0..wf.len() {
+            if let Some(a0) = w0.get(&wf.ids[i]) {
+                let mut da = angle(&wf.positions[i]) - a0;
+                if da > std::f32::consts::PI {
+                    da -= std::f32::consts::TAU;
+                } else if da < -std::f32::consts::PI {
+                    da += std::f32::consts::TAU;
+                }
+                water.push(da / (window as f32 * dt));
+            }
+        }
+    }
+    let mean = |v: &[f32]| v.iter().map(|&x| x as f64).sum::<f64>() / v.len().max(1) as f64;
+    let against = |v: &[f32]| v.iter().filter(|&&x| x < 0.0).count();
+    let (mw, mb, mwater) = (mean(&with), mean(&base), mean(&water));
+    println!(
+        "turning rate about the axis: foam {mw:.3} rad/s with the method, {mb:.3} without, surface water {mwater:.3}; turning against: {} of {} with, {} of {} without, {} of {} water",
+        against(&with), with.len(), against(&base), base.len(), against(&water), water.len()
+    );
+    assert!(
+        with.len() > 6 * 300,
+        "too little foam left on the surface: {}",
+        with.len()
+    );
+    // The water keeps most of its rotation over the second (FLIP, square walls): at least 0.8 omega0.
+    assert!(mwater > 0.8 * omega0 as f64, "water {mwater}");
+    // With the water, at its rate: within 15% (the foam samples the surface, the water the top two
+    // cells), as the baseline that only follows the velocity field does.
+    assert!(
+        (mw / mwater - 1.0).abs() < 0.15,
+        "with {mw} vs water {mwater}"
+    );
+    assert!(
+        (mb / mwater - 1.0).abs() < 0.15,
+        "baseline {mb} vs water {mwater}"
+    );
+    // Never against it: no more of the foam turns the other way than of the baseline's, foam that
+    // only follows the velocity field (a few percent of both do, near the walls' secondary flows;
+    // one point of slack for sampling).
+    let frac = |v: &[f32]| against(v) as f64 / v.len().max(1) as f64;
+    assert!(
+        frac(&with) <= frac(&base) + 0.01,
+        "{} of {} turning against with the method, {} of {} without",
+        against(&with),
+        with.len(),
+        against(&base),
+        base.len()
+    );
+}

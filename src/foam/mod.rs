@@ -6,7 +6,7 @@ pub mod advect;
 pub mod dissolve;
 pub mod spawn;
 
-use crate::angular::{AngularParams, AngularStage};
+use crate::angular::{AngularParams, AngularStage, Transfer};
 use crate::desc::FoamParams;
 use crate::frame::WaterFrame;
 use crate::math::camera::Camera;
@@ -195,10 +195,15 @@ impl FoamStage {
             self.angular
                 .update(exec, frame, agrid, l, &foam_pts, &ap, dt);
             let f = &mut self.set;
-            let apply: Vec<bool> = f
+            let apply: Vec<Transfer> = f
                 .kind
                 .iter()
-                .map(|&k| p.angular_momentum && k != SPRAY)
+                .map(|&k| match k {
+                    _ if !p.angular_momentum => Transfer::None,
+                    SPRAY => Transfer::None,
+                    BUBBLE => Transfer::None,
+                    _ => Transfer::Tangent,
+                })
                 .collect();
             let dv = self.angular.transfer(
                 exec,
@@ -226,7 +231,7 @@ impl FoamStage {
             advect::advect(exec, b, frame, &grid, p, dt);
             advect::finish(exec, b, frame, p);
             // Its water's angular speed too (for colouring), with no velocity change.
-            let none = vec![false; b.len()];
+            let none = vec![Transfer::None; b.len()];
             self.angular.transfer(
                 exec,
                 frame,

@@ -1,7 +1,10 @@
 //! Spawning (Sec. 3.1.2): candidate triangles unprojected to 3D (Eq. 7-8), foam per triangle from the
 //! Weber number We = rho |u|^2 l / sigma of the water there, clamped as Ihmsen et al. (2012) clamp
-//! their potentials, times the triangle's area, a rate and dt. Positions uniform in the triangle,
-//! jittered along the view ray by at most the water particle radius. Counter-based random numbers.
+//! their potentials, times the water particles of a surface layer under the triangle (area times
+//! `spawn_rate` dt over one particle's volume) and dt: foam per water particle, so the foam / water
+//! ratio does not depend on the grid resolution (Table 2 counts foam against water). Positions
+//! uniform in the triangle, jittered along the view ray by at most the water particle radius.
+//! Counter-based random numbers.
 
 use super::{SURFACE, WAVE};
 use crate::desc::FoamParams;
@@ -47,6 +50,8 @@ pub fn spawn(
     let r = frame.particle_radius;
     let eye = cam.eye();
     let fwd = cam.forward_world();
+    // One water particle's volume: the cube whose half-diagonal is the particle radius.
+    let per_volume = 1.0 / (2.0 * r / 3f32.sqrt()).powi(3);
     let mut out = Vec::new();
     for (ti, t) in tris.iter().enumerate() {
         let w =
@@ -58,7 +63,8 @@ pub fn spawn(
         let c = (w[0] + w[1] + w[2]) / 3.0;
         let u = frame.velocity_field.sample(&c);
         let we = RHO * u.norm_squared() * l / SIGMA;
-        let expect = potential(we, p.weber_min, p.weber_max) * area * p.spawn_rate * dt;
+        let expect =
+            potential(we, p.weber_min, p.weber_max) * area * p.spawn_rate * per_volume * dt;
         let whole = expect.floor();
         let h0 = hash4(seed, STREAM, step, ti as u64);
         let n = whole as u64 + u64::from(unit(h0) < expect - whole);
