@@ -333,6 +333,11 @@ typedef struct SpumeSimDesc {
    * term; spume_sim_get_baseline_foam_buffer), 0 = off (default).
    */
   uint32_t compare_baseline;
+  /**
+   * 1 = measure the foam after every step (clumping, slip, spread, symmetry: the
+   * SpumeStats fields from metrics_valid on), 0 = off (default). Changes no particle.
+   */
+  uint32_t metrics;
 } SpumeSimDesc;
 
 /**
@@ -807,6 +812,79 @@ typedef struct SpumeStats {
    * The angular stage (Eq. 11-15).
    */
   float ms_angular;
+  /**
+   * 1 when the last step measured the foam (desc.metrics = 1); then the foam_* measures below
+   * are set, else they are 0. A measure that is undefined is NaN (test with isnan): the
+   * Clark-Evans ratio without a camera or with fewer than 2 visible particles over water, the
+   * slip without water-carried foam, the spread without foam, the sector ratio with no foam
+   * near the axis; the sector ratio is +inf when some sector is empty and another is not.
+   */
+  uint32_t metrics_valid;
+  /**
+   * Foam that is not a bubble and is inside the camera's view.
+   */
+  uint32_t foam_visible;
+  /**
+   * Clark-Evans ratio of the visible foam over water in screen space (pixels): mean
+   * nearest-neighbour distance / (0.5 / sqrt(N / A)), A the screen area the water covers.
+   * 1 = random, < 1 clumped, 2 = square lattice.
+   */
+  float foam_clark_evans_r;
+  /**
+   * RMS speed of wave, surface and bubble foam relative to the water's velocity field (m/s).
+   */
+  float foam_slip_rms;
+  /**
+   * RMS distance of the foam from its centroid (m).
+   */
+  float foam_spread;
+  /**
+   * max / min of foam_sectors.
+   */
+  float foam_sector_ratio;
+  /**
+   * Non-bubble foam within a quarter of the domain's smaller horizontal extent of the vertical
+   * line through the domain's centre, in 8 sectors of 45 degrees counter-clockwise from +x
+   * (seen from above, gravity along -y).
+   */
+  uint32_t foam_sectors[8];
+  /**
+   * 1 when the comparison set was measured too (metrics and compare_baseline); then the
+   * baseline_* fields are set like the foam_* ones, else they are 0.
+   */
+  uint32_t baseline_metrics_valid;
+  /**
+   * Particles of the comparison set.
+   */
+  uint32_t baseline_count;
+  /**
+   * Comparison-set particles of each SPUME_FOAM_KIND_*.
+   */
+  uint32_t baseline_by_kind[4];
+  /**
+   * As foam_visible, for the comparison set.
+   */
+  uint32_t baseline_visible;
+  /**
+   * As foam_clark_evans_r, for the comparison set.
+   */
+  float baseline_clark_evans_r;
+  /**
+   * As foam_slip_rms, for the comparison set.
+   */
+  float baseline_slip_rms;
+  /**
+   * As foam_spread, for the comparison set.
+   */
+  float baseline_spread;
+  /**
+   * As foam_sector_ratio, for the comparison set.
+   */
+  float baseline_sector_ratio;
+  /**
+   * As foam_sectors, for the comparison set.
+   */
+  uint32_t baseline_sectors[8];
 } SpumeStats;
 
 /**

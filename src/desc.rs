@@ -103,6 +103,11 @@ pub struct FoamParams {
     /// Comparison mode: also carry a second foam set, born identically, advected without the
     /// angular term (the paper's Fig. 15). Default false.
     pub compare_baseline: bool,
+    /// Measure the foam after every step (`foam::metrics`: clumping, slip, spread, symmetry),
+    /// for both sets in comparison mode, into `FoamStats::metrics`. Costs one pass over the foam
+    /// and a nearest-neighbour search of what the camera sees; changes nothing. Any value is
+    /// valid. Default false.
+    pub metrics: bool,
 }
 
 impl Default for FoamParams {
@@ -129,6 +134,7 @@ impl Default for FoamParams {
             support: 2.0,
             velocity_limit: 1.0,
             compare_baseline: false,
+            metrics: false,
         }
     }
 }

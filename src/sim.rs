@@ -2,6 +2,7 @@
 
 use crate::desc::SimDesc;
 use crate::error::{check_finite, Error, Result};
+use crate::foam::metrics::{FoamMetrics, MetricsAxis};
 use crate::foam::{FoamSet, FoamStage, FoamStats};
 use crate::frame::WaterFrame;
 use crate::math::camera::Camera;
@@ -195,6 +196,7 @@ impl Simulation {
         if !self.water.kills.is_empty() {
             let kills = &self.water.kills;
             let sets = std::iter::once(&mut self.foam.set).chain(self.foam.baseline.as_mut());
+            let mut removed = false;
             for set in sets {
                 let keep: Vec<bool> = set
                     .x
@@ -203,13 +205,19 @@ impl Simulation {
                     .collect();
                 if keep.iter().any(|k| !k) {
                     set.retain_mask(&keep);
+                    removed = true;
                 }
             }
+            // The measures are of the foam that is left.
+            let remeasure = (removed && self.desc.foam.metrics).then(|| self.foam_metrics());
             let st = &mut self.foam.stats;
             st.count = self.foam.set.len() as u32;
             st.by_kind = [0; 4];
             for &k in &self.foam.set.kind {
                 st.by_kind[(k as usize).min(3)] += 1;
+            }
+            if let Some((m, b)) = remeasure {
+                (st.metrics, st.baseline_metrics) = (Some(m), b);
             }
         }
         self.stats = StepStats {
@@ -532,6 +540,23 @@ impl Simulation {
         Ok(self
             .foam
             .push(x, v, crate::foam::SURFACE, self.desc.foam.lifetime))
+    }
+
+    /// The measures of the paper's claim (`foam::metrics`) for the foam and, in comparison mode,
+    /// the comparison set, taken now against the last step's water and screen maps, with the
+    /// current camera and the default axis (`MetricsAxis::for_domain`: the vertical line through
+    /// the domain's centre). Equal to `stats().foam.metrics` when `FoamParams::metrics` is on and
+    /// the camera has not changed since the step; works with it off too (measures on demand).
+    pub fn foam_metrics(&self) -> (FoamMetrics, Option<FoamMetrics>) {
+        let frame = self.water();
+        self.foam_metrics_about(&MetricsAxis::for_frame(&frame))
+    }
+
+    /// `foam_metrics` about another axis (for the symmetry measure).
+    pub fn foam_metrics_about(&self, axis: &MetricsAxis) -> (FoamMetrics, Option<FoamMetrics>) {
+        let frame = self.water();
+        self.foam
+            .measure(&self.exec, &frame, self.camera.as_ref(), axis)
     }
 
     /// The screen maps of the last step (None before a camera is set).

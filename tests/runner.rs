@@ -29,6 +29,14 @@ fn field(line: &str, name: &str) -> f64 {
     rest[..end].parse().unwrap()
 }
 
+/// The text of a line from the JSON object `key` on (its fields are then found first).
+fn object<'a>(line: &'a str, key: &str) -> &'a str {
+    let at = line
+        .find(&format!("\"{key}\":{{"))
+        .unwrap_or_else(|| panic!("no {key} object in {line}"));
+    &line[at..]
+}
+
 /// No `.tmp` file left anywhere under `dir`.
 fn assert_no_tmp(dir: &Path) {
     for e in std::fs::read_dir(dir).unwrap().filter_map(|e| e.ok()) {
@@ -105,6 +113,24 @@ fn every_preset_runs_20_tiny_frames_and_writes_what_it_promises() {
             assert_eq!(fo.names(), ply::FOAM_PROPS, "{name}");
             assert_eq!(w.count as f64, field(line, "water"), "{name} frame {f}");
             assert_eq!(fo.count as f64, field(line, "foam"), "{name} frame {f}");
+            // The foam's measures, of the same foam; no comparison set, no baseline measures.
+            let m = object(line, "metrics");
+            assert_eq!(fo.count as f64, field(m, "count"), "{name} frame {f}");
+            for key in [
+                "by_kind",
+                "visible",
+                "clark_evans_r",
+                "slip_rms",
+                "spread",
+                "sectors",
+            ] {
+                assert!(m.contains(&format!("\"{key}\":")), "{name}: metrics.{key}");
+            }
+            assert!(
+                m.contains("\"sector_ratio\":"),
+                "{name}: metrics.sector_ratio"
+            );
+            assert!(!line.contains("metrics_baseline"), "{name}: no --compare");
             assert!(w.count > 0, "{name}: water exported");
             // Every position is finite and inside the scene's domain (with a cell of slack).
             for v in w
@@ -135,17 +161,30 @@ fn every_preset_runs_20_tiny_frames_and_writes_what_it_promises() {
 #[test]
 fn compare_writes_both_foam_sets_and_the_side_by_side() {
     let dir = out_dir("compare");
-    let st = spume()
+    let o = spume()
         .args(["run", "dam-break", "--tiny", "--frames", "6", "--compare"])
         .arg("--out")
         .arg(&dir)
-        .status()
+        .output()
         .unwrap();
-    assert!(st.success());
+    assert!(o.status.success());
     let lines = stats(&dir);
     let last = lines.last().unwrap();
     let b = ply::read(dir.join("foam_baseline_0006.ply")).unwrap();
     assert_eq!(b.count as f64, field(last, "foam_baseline"));
+    // Both sets measured, each of its own foam, and the side-by-side table at the end.
+    assert_eq!(field(object(last, "metrics"), "count"), field(last, "foam"));
+    let mb = object(last, "metrics_baseline");
+    assert_eq!(field(mb, "count"), b.count as f64);
+    assert!(
+        field(mb, "visible") > 0.0,
+        "the camera sees the baseline foam"
+    );
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("with the method | baseline") && err.contains("Clark-Evans R"),
+        "{err}"
+    );
     assert!(b.count > 0, "the dam break makes foam by frame 6");
     let (w, h, rgb) = png_rgb(&dir.join("compare_0006.png"));
     assert_eq!(w, 2 * 160 + 4, "with | gap | without");

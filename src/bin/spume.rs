@@ -2,6 +2,7 @@
 //! per-frame stats; list the presets; benchmark.
 
 use indicatif::{ProgressBar, ProgressStyle};
+use spume::foam::metrics::FoamMetrics;
 use spume::render::preview::{render_frame, ColorMode, FrameStyle, Image};
 use spume::scene::{presets, Scene};
 use spume::screen::MapKind;
@@ -21,8 +22,9 @@ usage:
   spume bench [--steps N] [--preset NAME] [--size NAME] [--threads N]
 
 run writes into DIR (default out/<scene>): frame_NNNN.png, water_NNNN.ply, foam_NNNN.ply and
-stats.jsonl; --png/--ply/--maps choose which (default: --png --ply); --compare also carries the
-foam without the angular method (foam_baseline_NNNN.ply, compare_NNNN.png: with | without).
+stats.jsonl (with the foam's measures: clumping, slip, spread, symmetry); --png/--ply/--maps
+choose which (default: --png --ply); --compare also carries the foam without the angular method
+(foam_baseline_NNNN.ply, compare_NNNN.png: with | without) and prints both sets' measures.
 Ctrl-C finishes the current frame and stops; every file written is complete.";
 
 struct Args {
@@ -253,6 +255,10 @@ fn run(mut args: Args) -> Result<i32, String> {
     };
     let t_run = Instant::now();
     let mut written = 0;
+    // The measures of the last second of frames, for the table of a --compare run.
+    let keep = (run.fps.round() as usize).max(1);
+    let mut recent: std::collections::VecDeque<(FoamMetrics, Option<FoamMetrics>)> =
+        Default::default();
     for frame in 1..=run.frames {
         let t_frame = Instant::now();
         let mut steps: Vec<StepStats> = Vec::new();
@@ -261,9 +267,19 @@ fn run(mut args: Args) -> Result<i32, String> {
         }
         write_frame(sim, &out, frame, &outputs, mode)?;
         let wall = t_frame.elapsed().as_secs_f64();
-        writeln!(stats_file, "{}", stats_line(sim, frame, &steps, wall))
-            .and_then(|_| stats_file.flush())
-            .map_err(|e| format!("cannot write stats.jsonl: {e}"))?;
+        // Measured once a frame, on demand (the same as FoamParams::metrics would give).
+        let measured = sim.foam_metrics();
+        if recent.len() == keep {
+            recent.pop_front();
+        }
+        recent.push_back(measured);
+        writeln!(
+            stats_file,
+            "{}",
+            stats_line(sim, frame, &steps, wall, &measured)
+        )
+        .and_then(|_| stats_file.flush())
+        .map_err(|e| format!("cannot write stats.jsonl: {e}"))?;
         written = frame;
         let msg = format!(
             "water {}  foam {}  {:.2} s/frame",
@@ -292,6 +308,9 @@ fn run(mut args: Args) -> Result<i32, String> {
         spume::stats::peak_rss_mb(),
         sim.foam().len()
     );
+    if compare {
+        print_measures(&recent, run.fps);
+    }
     if written < run.frames {
         eprintln!(
             "interrupted: frames 1..={written} are complete in {}",
@@ -383,7 +402,100 @@ fn write_frame(
     Ok(())
 }
 
-fn stats_line(sim: &Simulation, frame: u32, steps: &[StepStats], wall_s: f64) -> String {
+/// A number for JSON: finite values as they are, NaN and infinities as null.
+fn num(v: f32) -> String {
+    if v.is_finite() {
+        format!("{v}")
+    } else {
+        "null".into()
+    }
+}
+
+fn list(v: &[u32]) -> String {
+    let s: Vec<String> = v.iter().map(|c| c.to_string()).collect();
+    format!("[{}]", s.join(","))
+}
+
+/// The measures of one set as a JSON object (undefined ones null).
+fn metrics_json(m: &FoamMetrics) -> String {
+    format!(
+        concat!(
+            "{{\"count\":{},\"by_kind\":{},\"visible\":{},\"clark_evans_points\":{},",
+            "\"water_area_px\":{},\"clark_evans_r\":{},\"slip_rms\":{},\"spread\":{},",
+            "\"sectors\":{},\"sector_ratio\":{}}}"
+        ),
+        m.count,
+        list(&m.by_kind),
+        m.visible,
+        m.clark_evans_points,
+        num(m.water_area_px),
+        num(m.clark_evans_r),
+        num(m.slip_rms),
+        num(m.spread),
+        list(&m.sectors),
+        num(m.sector_ratio),
+    )
+}
+
+/// Both sets' measures averaged over the frames kept (finite values only), side by side.
+fn print_measures(
+    recent: &std::collections::VecDeque<(FoamMetrics, Option<FoamMetrics>)>,
+    fps: f32,
+) {
+    if recent.is_empty() || recent.iter().all(|(_, b)| b.is_none()) {
+        return;
+    }
+    // The mean of the frames where the measure is finite; "(k/n)" when some were not.
+    let mean = |f: &dyn Fn(&FoamMetrics) -> f32, digits: usize, base: bool| -> String {
+        let all: Vec<f64> = recent
+            .iter()
+            .filter_map(|(m, b)| if base { b.as_ref() } else { Some(m) })
+            .map(|m| f(m) as f64)
+            .collect();
+        let vals: Vec<f64> = all.iter().copied().filter(|v| v.is_finite()).collect();
+        if vals.is_empty() {
+            return "n/a".into();
+        }
+        let m = vals.iter().sum::<f64>() / vals.len() as f64;
+        if vals.len() < all.len() {
+            format!("{m:.digits$} ({}/{})", vals.len(), all.len())
+        } else {
+            format!("{m:.digits$}")
+        }
+    };
+    eprintln!(
+        "foam measures, mean of the last {} frames ({:.2} s; (k/n): finite in k of n frames):",
+        recent.len(),
+        recent.len() as f32 / fps
+    );
+    eprintln!("  {:<40}{:>22} | {:<22}", "", "with the method", "baseline");
+    type Measure<'a> = &'a dyn Fn(&FoamMetrics) -> f32;
+    let rows: [(&str, usize, Measure); 6] = [
+        ("foam particles", 0, &|m| m.count as f32),
+        ("visible", 0, &|m| m.visible as f32),
+        ("Clark-Evans R (1 random, < 1 clumped)", 3, &|m| {
+            m.clark_evans_r
+        }),
+        ("slip RMS vs the water (m/s)", 3, &|m| m.slip_rms),
+        ("spread, RMS from centroid (m)", 3, &|m| m.spread),
+        ("sector max / min about the axis", 2, &|m| m.sector_ratio),
+    ];
+    for (name, digits, f) in rows {
+        eprintln!(
+            "  {name:<40}{:>22} | {:<22}",
+            mean(f, digits, false),
+            mean(f, digits, true)
+        );
+    }
+}
+
+fn stats_line(
+    sim: &Simulation,
+    frame: u32,
+    steps: &[StepStats],
+    wall_s: f64,
+    measured: &(FoamMetrics, Option<FoamMetrics>),
+) -> String {
     let last = steps.last().copied().unwrap_or_default();
     let sum = |f: &dyn Fn(&StepStats) -> f32| steps.iter().map(f).sum::<f32>();
     let f = &last.foam;
@@ -392,7 +504,8 @@ fn stats_line(sim: &Simulation, frame: u32, steps: &[StepStats], wall_s: f64) ->
             "{{\"frame\":{},\"time\":{:.6},\"steps\":{},\"wall_s\":{:.4},\"water\":{},\"foam\":{},",
             "\"foam_baseline\":{},\"by_kind\":[{},{},{},{}],\"spawned\":{},\"dissolved\":{},",
             "\"step_ms\":{:.3},\"water_ms\":{:.3},\"angular_ms\":{:.3},\"max_substeps\":{},",
-            "\"max_pressure_iterations\":{},\"max_cfl\":{:.3},\"max_speed\":{:.4}}}"
+            "\"max_pressure_iterations\":{},\"max_cfl\":{:.3},\"max_speed\":{:.4},",
+            "\"metrics\":{}{}}}"
         ),
         frame,
         sim.time(),
@@ -421,6 +534,11 @@ fn stats_line(sim: &Simulation, frame: u32, steps: &[StepStats], wall_s: f64) ->
             .iter()
             .map(|s| s.water.max_speed)
             .fold(0.0f32, f32::max),
+        metrics_json(&measured.0),
+        measured.1.as_ref().map_or(String::new(), |b| format!(
+            ",\"metrics_baseline\":{}",
+            metrics_json(b)
+        )),
     )
 }
 

@@ -195,6 +195,9 @@ pub struct SpumeSimDesc {
     /// 1 = also carry the comparison foam set (born identically, advected without the angular
     /// term; spume_sim_get_baseline_foam_buffer), 0 = off (default).
     pub compare_baseline: u32,
+    /// 1 = measure the foam after every step (clumping, slip, spread, symmetry: the
+    /// SpumeStats fields from metrics_valid on), 0 = off (default). Changes no particle.
+    pub metrics: u32,
 }
 
 /// A camera: the host's own view and projection matrices. Fill with SPUME_CAMERA_DESC_INIT (a
@@ -417,6 +420,47 @@ pub struct SpumeStats {
     pub ms_water: f32,
     /// The angular stage (Eq. 11-15).
     pub ms_angular: f32,
+    /// 1 when the last step measured the foam (desc.metrics = 1); then the foam_* measures below
+    /// are set, else they are 0. A measure that is undefined is NaN (test with isnan): the
+    /// Clark-Evans ratio without a camera or with fewer than 2 visible particles over water, the
+    /// slip without water-carried foam, the spread without foam, the sector ratio with no foam
+    /// near the axis; the sector ratio is +inf when some sector is empty and another is not.
+    pub metrics_valid: u32,
+    /// Foam that is not a bubble and is inside the camera's view.
+    pub foam_visible: u32,
+    /// Clark-Evans ratio of the visible foam over water in screen space (pixels): mean
+    /// nearest-neighbour distance / (0.5 / sqrt(N / A)), A the screen area the water covers.
+    /// 1 = random, < 1 clumped, 2 = square lattice.
+    pub foam_clark_evans_r: f32,
+    /// RMS speed of wave, surface and bubble foam relative to the water's velocity field (m/s).
+    pub foam_slip_rms: f32,
+    /// RMS distance of the foam from its centroid (m).
+    pub foam_spread: f32,
+    /// max / min of foam_sectors.
+    pub foam_sector_ratio: f32,
+    /// Non-bubble foam within a quarter of the domain's smaller horizontal extent of the vertical
+    /// line through the domain's centre, in 8 sectors of 45 degrees counter-clockwise from +x
+    /// (seen from above, gravity along -y).
+    pub foam_sectors: [u32; 8],
+    /// 1 when the comparison set was measured too (metrics and compare_baseline); then the
+    /// baseline_* fields are set like the foam_* ones, else they are 0.
+    pub baseline_metrics_valid: u32,
+    /// Particles of the comparison set.
+    pub baseline_count: u32,
+    /// Comparison-set particles of each SPUME_FOAM_KIND_*.
+    pub baseline_by_kind: [u32; 4],
+    /// As foam_visible, for the comparison set.
+    pub baseline_visible: u32,
+    /// As foam_clark_evans_r, for the comparison set.
+    pub baseline_clark_evans_r: f32,
+    /// As foam_slip_rms, for the comparison set.
+    pub baseline_slip_rms: f32,
+    /// As foam_spread, for the comparison set.
+    pub baseline_spread: f32,
+    /// As foam_sector_ratio, for the comparison set.
+    pub baseline_sector_ratio: f32,
+    /// As foam_sectors, for the comparison set.
+    pub baseline_sectors: [u32; 8],
 }
 
 /// A simulation handle (opaque). One thread at a time; separate handles are independent.
@@ -764,6 +808,7 @@ fn default_sim_desc() -> SpumeSimDesc {
         angular_support: d.foam.support,
         angular_velocity_limit: d.foam.velocity_limit,
         compare_baseline: d.foam.compare_baseline as u32,
+        metrics: d.foam.metrics as u32,
     }
 }
 
@@ -830,6 +875,7 @@ fn sim_desc_from_c(c: &SpumeSimDesc) -> Call<SimDesc> {
             support: c.angular_support,
             velocity_limit: c.angular_velocity_limit,
             compare_baseline: bool01(c.compare_baseline, "compare_baseline")?,
+            metrics: bool01(c.metrics, "metrics")?,
         },
     })
 }
@@ -841,7 +887,7 @@ versioned!(SpumeSimDesc, default_sim_desc();
     particle_separation, angular_momentum, alpha, beta, gamma, inertia_k, projective_spacing,
     log_callback, log_user_data, curvature_iterations, spawn_rate, weber_min, weber_max,
     foam_lifetime, momentum_gain, max_screen_density, spray_drag, bubble_buoyancy, bubble_drag,
-    cohesion, angular_support, angular_velocity_limit, compare_baseline);
+    cohesion, angular_support, angular_velocity_limit, compare_baseline, metrics);
 versioned!(SpumeCameraDesc, default_camera_desc();
     struct_size, matrix_layout, clip_depth, flags, view, projection, viewport_width, viewport_height);
 versioned!(SpumeEmitterDesc, default_emitter_desc();
@@ -855,7 +901,10 @@ versioned!(SpumeStats, SpumeStats::default();
     water_killed, water_reseeded, water_thinned, water_refused, max_speed, ms_total, ms_sort,
     ms_transfer, ms_pressure, ms_extrapolate, ms_advect, ms_solids, ms_sources, ms_maps,
     ms_curvature, ms_candidates, ms_spawn, ms_foam_advect, ms_dissolve, foam_refused, foam_by_kind,
-    ms_water, ms_angular);
+    ms_water, ms_angular, metrics_valid, foam_visible, foam_clark_evans_r, foam_slip_rms,
+    foam_spread, foam_sector_ratio, foam_sectors, baseline_metrics_valid, baseline_count,
+    baseline_by_kind, baseline_visible, baseline_clark_evans_r, baseline_slip_rms, baseline_spread,
+    baseline_sector_ratio, baseline_sectors);
 versioned!(SpumeSimInfo, SpumeSimInfo::default();
     struct_size, resolution, domain_min, domain_max, cell_size, particle_radius, particle_mass,
     worker_count);
@@ -1919,7 +1968,7 @@ pub unsafe extern "C" fn spume_sim_get_stats(
         let st = s.sim.stats();
         let w = &st.water;
         let t = &w.timings;
-        let v = SpumeStats {
+        let mut v = SpumeStats {
             struct_size: size,
             step: st.step,
             time: st.time,
@@ -1957,7 +2006,28 @@ pub unsafe extern "C" fn spume_sim_get_stats(
             foam_by_kind: st.foam.by_kind,
             ms_water: t.total_ms,
             ms_angular: st.foam.timings.angular_ms,
+            ..Default::default()
         };
+        if let Some(m) = &st.foam.metrics {
+            v.metrics_valid = 1;
+            v.foam_visible = m.visible;
+            v.foam_clark_evans_r = m.clark_evans_r;
+            v.foam_slip_rms = m.slip_rms;
+            v.foam_spread = m.spread;
+            v.foam_sector_ratio = m.sector_ratio;
+            v.foam_sectors = m.sectors;
+        }
+        if let Some(m) = &st.foam.baseline_metrics {
+            v.baseline_metrics_valid = 1;
+            v.baseline_count = m.count;
+            v.baseline_by_kind = m.by_kind;
+            v.baseline_visible = m.visible;
+            v.baseline_clark_evans_r = m.clark_evans_r;
+            v.baseline_slip_rms = m.slip_rms;
+            v.baseline_spread = m.spread;
+            v.baseline_sector_ratio = m.sector_ratio;
+            v.baseline_sectors = m.sectors;
+        }
         write_versioned(out, &v, "stats")
     });
     finish(sim, r)
@@ -1984,6 +2054,92 @@ mod tests {
         unsafe { CStr::from_ptr(buf.as_ptr()) }
             .to_string_lossy()
             .into_owned()
+    }
+
+    #[test]
+    fn stats_carry_the_foam_measures_when_asked() {
+        let mut d = default_sim_desc();
+        d.metrics = 2;
+        let mut out = std::ptr::null_mut();
+        assert_eq!(
+            unsafe { spume_sim_create(&d, &mut out) },
+            SPUME_ERR_INVALID_ARGUMENT
+        );
+        for metrics in [0u32, 1] {
+            let mut d = default_sim_desc();
+            assert_eq!(d.metrics, 0, "off by default");
+            d.domain_max = [0.5, 0.25, 0.25];
+            d.worker_count = 1;
+            d.compare_baseline = 1;
+            d.metrics = metrics;
+            let mut sim = std::ptr::null_mut();
+            assert_eq!(unsafe { spume_sim_create(&d, &mut sim) }, SPUME_OK);
+            // SAFETY: a live handle from spume_sim_create.
+            let s = unsafe { &mut *sim };
+            s.sim
+                .add_fluid_box([0.0; 3], [0.15, 0.2, 0.25], [0.0; 3])
+                .unwrap();
+            let cam = look_at(
+                Vec3::new(0.25, 0.3, 1.0),
+                Vec3::new(0.25, 0.1, 0.1),
+                Vec3::y(),
+                0.8,
+                0.05,
+                10.0,
+                [200, 150],
+            )
+            .unwrap();
+            s.sim.set_camera(Camera::new(cam).unwrap());
+            for _ in 0..30 {
+                assert_eq!(unsafe { spume_sim_step(sim, 1.0 / 120.0) }, SPUME_OK);
+            }
+            let mut st = SpumeStats {
+                struct_size: std::mem::size_of::<SpumeStats>(),
+                ..Default::default()
+            };
+            assert_eq!(unsafe { spume_sim_get_stats(sim, &mut st) }, SPUME_OK);
+            assert_eq!(
+                (st.metrics_valid, st.baseline_metrics_valid),
+                (metrics, metrics)
+            );
+            // SAFETY: as above; no call is in flight.
+            let f = unsafe { &*sim }.sim.stats().foam;
+            match (f.metrics, f.baseline_metrics) {
+                (Some(m), Some(b)) => {
+                    assert_eq!(st.foam_visible, m.visible);
+                    assert_eq!(st.foam_sectors, m.sectors);
+                    for (c, r) in [
+                        (st.foam_clark_evans_r, m.clark_evans_r),
+                        (st.foam_slip_rms, m.slip_rms),
+                        (st.foam_spread, m.spread),
+                        (st.foam_sector_ratio, m.sector_ratio),
+                        (st.baseline_clark_evans_r, b.clark_evans_r),
+                        (st.baseline_slip_rms, b.slip_rms),
+                        (st.baseline_spread, b.spread),
+                        (st.baseline_sector_ratio, b.sector_ratio),
+                    ] {
+                        assert_eq!(c.to_bits(), r.to_bits());
+                    }
+                    assert_eq!(
+                        (st.baseline_count, st.baseline_by_kind),
+                        (b.count, b.by_kind)
+                    );
+                    assert_eq!(st.baseline_visible, b.visible);
+                    assert_eq!(st.baseline_sectors, b.sectors);
+                    assert!(st.foam_count > 0 && st.foam_spread.is_finite());
+                }
+                (None, None) => {
+                    assert_eq!(metrics, 0);
+                    assert_eq!(
+                        (st.foam_visible, st.foam_spread, st.baseline_count),
+                        (0, 0.0, 0)
+                    );
+                }
+                _ => panic!("both sets are measured, or neither"),
+            }
+            assert_eq!(st.step, 30);
+            unsafe { spume_sim_destroy(sim) };
+        }
     }
 
     #[test]

@@ -4,6 +4,7 @@
 
 pub mod advect;
 pub mod dissolve;
+pub mod metrics;
 pub mod spawn;
 
 use crate::angular::{AngularParams, AngularStage};
@@ -13,6 +14,7 @@ use crate::math::camera::Camera;
 use crate::neighbors::NeighborGrid;
 use crate::par::Exec;
 use crate::screen::{self, ScreenMaps, ScreenParams};
+use metrics::{FoamMetrics, MetricsAxis};
 use std::time::Instant;
 
 /// Foam kinds as the C ABI numbers them.
@@ -85,6 +87,10 @@ pub struct FoamStats {
     pub by_kind: [u32; 4],
     pub triangles: u32,
     pub timings: FoamTimings,
+    /// The measures of the paper's claim for the main set (`FoamParams::metrics`; else None).
+    pub metrics: Option<FoamMetrics>,
+    /// The same for the comparison set (`metrics` and `compare_baseline`; else None).
+    pub baseline_metrics: Option<FoamMetrics>,
 }
 
 /// The foam of one simulation.
@@ -138,6 +144,21 @@ impl FoamStage {
         self.set.id.push(id);
         self.next_id += 1;
         id
+    }
+
+    /// Both sets measured against `frame` with this step's screen maps (`foam::metrics`); the
+    /// second is None outside comparison mode.
+    pub fn measure(
+        &self,
+        exec: &Exec,
+        frame: &WaterFrame,
+        camera: Option<&Camera>,
+        axis: &MetricsAxis,
+    ) -> (FoamMetrics, Option<FoamMetrics>) {
+        let m = |s: &FoamSet| {
+            metrics::measure_with(Some(exec), s, frame, camera, self.maps.as_ref(), axis)
+        };
+        (m(&self.set), self.baseline.as_ref().map(m))
     }
 
     /// Runs the foam for the water frame of the step just taken.
@@ -299,6 +320,10 @@ impl FoamStage {
             st.by_kind[k as usize] += 1;
         }
         st.timings = tm;
+        if p.metrics {
+            let (m, b) = self.measure(exec, frame, camera, &MetricsAxis::for_frame(frame));
+            (st.metrics, st.baseline_metrics) = (Some(m), b);
+        }
         self.stats = st;
         self.steps += 1;
     }

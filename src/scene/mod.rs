@@ -459,6 +459,7 @@ impl Scene {
         set!(f.support, fp.support);
         set!(f.velocity_limit, fp.velocity_limit);
         set!(f.compare_baseline, fp.compare_baseline);
+        set!(f.metrics, fp.metrics);
         if let Some(w) = workers {
             d.worker_count = w;
         }

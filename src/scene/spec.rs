@@ -85,6 +85,7 @@ pub struct FoamSpec {
     pub support: Option<f32>,
     pub velocity_limit: Option<f32>,
     pub compare_baseline: Option<bool>,
+    pub metrics: Option<bool>,
 }
 
 #[derive(Deserialize, Debug, Default, Clone)]

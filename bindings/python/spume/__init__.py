@@ -121,6 +121,7 @@ class SimDesc(_Struct):
         ("momentum_gain", _flt), ("max_screen_density", _u32), ("spray_drag", _flt),
         ("bubble_buoyancy", _flt), ("bubble_drag", _flt), ("cohesion", _flt),
         ("angular_support", _flt), ("angular_velocity_limit", _flt), ("compare_baseline", _u32),
+        ("metrics", _u32),
     ]
 
 
@@ -189,6 +190,13 @@ class Stats(_Struct):
         ("ms_curvature", _flt), ("ms_candidates", _flt), ("ms_spawn", _flt),
         ("ms_foam_advect", _flt), ("ms_dissolve", _flt), ("foam_refused", _u32),
         ("foam_by_kind", _u32 * 4), ("ms_water", _flt), ("ms_angular", _flt),
+        ("metrics_valid", _u32), ("foam_visible", _u32), ("foam_clark_evans_r", _flt),
+        ("foam_slip_rms", _flt), ("foam_spread", _flt), ("foam_sector_ratio", _flt),
+        ("foam_sectors", _u32 * 8), ("baseline_metrics_valid", _u32), ("baseline_count", _u32),
+        ("baseline_by_kind", _u32 * 4), ("baseline_visible", _u32),
+        ("baseline_clark_evans_r", _flt), ("baseline_slip_rms", _flt),
+        ("baseline_spread", _flt), ("baseline_sector_ratio", _flt),
+        ("baseline_sectors", _u32 * 8),
     ]
 
 
@@ -222,7 +230,8 @@ _HEADER_DECLS = {
         uint32_t curvature_iterations; float spawn_rate; float weber_min; float weber_max;
         float foam_lifetime; float momentum_gain; uint32_t max_screen_density;
         float spray_drag; float bubble_buoyancy; float bubble_drag; float cohesion;
-        float angular_support; float angular_velocity_limit; uint32_t compare_baseline;""",
+        float angular_support; float angular_velocity_limit; uint32_t compare_baseline;
+        uint32_t metrics;""",
     "SpumeEmitterDesc": """size_t struct_size; uint32_t shape; float half_extents[3];
         float radius; float half_height; float transform[16]; uint32_t matrix_layout;
         float velocity[3]; float rate; uint32_t enabled;""",
@@ -248,7 +257,12 @@ _HEADER_DECLS = {
         float ms_extrapolate; float ms_advect; float ms_solids; float ms_sources;
         float ms_maps; float ms_curvature; float ms_candidates; float ms_spawn;
         float ms_foam_advect; float ms_dissolve; uint32_t foam_refused;
-        uint32_t foam_by_kind[4]; float ms_water; float ms_angular;""",
+        uint32_t foam_by_kind[4]; float ms_water; float ms_angular; uint32_t metrics_valid;
+        uint32_t foam_visible; float foam_clark_evans_r; float foam_slip_rms; float foam_spread;
+        float foam_sector_ratio; uint32_t foam_sectors[8]; uint32_t baseline_metrics_valid;
+        uint32_t baseline_count; uint32_t baseline_by_kind[4]; uint32_t baseline_visible;
+        float baseline_clark_evans_r; float baseline_slip_rms; float baseline_spread;
+        float baseline_sector_ratio; uint32_t baseline_sectors[8];""",
     "SpumeScreenMap": """uint32_t width; uint32_t height; float spacing;""",
 }
 
