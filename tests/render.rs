@@ -1,5 +1,6 @@
 //! The preview renderer (Sec. 4, Eq. 16): where a particle lands, what colour Eq. 16 gives, the
-//! back-to-front order, and the small image helpers.
+//! back-to-front order, foam composited over the water by its depth behind the water's front, the
+//! viewport override, the APNG writer and the small image helpers.
 
 use spume::ffi::{
     spume_camera_desc_init, spume_camera_look_at, spume_camera_project, SpumeCameraDesc,
@@ -8,9 +9,10 @@ use spume::ffi::{
 use spume::foam::{FoamSet, SURFACE};
 use spume::math::camera::{look_at, Camera, CameraDesc};
 use spume::math::Vec3;
+use spume::render::animation::Animation;
 use spume::render::preview::{
-    angular_color, render_frame, splat, ColorMode, FrameStyle, Image, Splat, BASELINE_COLOR,
-    FOAM_COLOR, SPLAT_ALPHA, WATER_COLOR,
+    angular_color, render_frame, splat, with_viewport, ColorMode, FrameStyle, Image, Splat,
+    BASELINE_COLOR, FOAM_COLOR, SPLAT_ALPHA, WATER_COLOR,
 };
 
 const A: f32 = SPLAT_ALPHA;
@@ -252,7 +254,7 @@ fn equal_depths_draw_in_input_order() {
 }
 
 #[test]
-fn water_and_foam_sort_together_and_comparison_draws_the_baseline_red() {
+fn foam_far_behind_water_is_drawn_after_it_faded_and_comparison_draws_the_baseline_red() {
     let cam = camera();
     let water_near = at_pixel(&cam, 32.0, 24.0, 1.0);
     let foam_far = at_pixel(&cam, 32.0, 24.0, 6.0);
@@ -261,14 +263,18 @@ fn water_and_foam_sort_together_and_comparison_draws_the_baseline_red() {
     let b = foam(&[baseline_at], &[0.0]);
     let style = FrameStyle {
         mode: ColorMode::Comparison,
+        surface_depth: 1.0,
         ..FrameStyle::default()
     };
     let img = render_frame(&cam, &[water_near], &f, Some(&b), &style);
-    // Foam is farther, so drawn first even though water comes first in the input.
+    // The water first (though nearer), then the foam over it with the alpha Eq. 16 lets through
+    // the one water splat more than surface_depth in front: a (1 - a).
+    let af = A * (1.0 - A);
+    assert!((style.foam_alpha(1) - af).abs() < 1e-9);
     let mix = [
-        A * 0.8 + (1.0 - A) * A,
-        A * 0.5 + (1.0 - A) * A,
-        A * 0.3 + (1.0 - A) * A,
+        af + (1.0 - af) * A * 0.8,
+        af + (1.0 - af) * A * 0.5,
+        af + (1.0 - af) * A * 0.3,
     ];
     check_image(&img, [0.0; 3], |x, y| {
         if in_patch(x, y, 32, 24) {
@@ -284,6 +290,203 @@ fn water_and_foam_sort_together_and_comparison_draws_the_baseline_red() {
     check_image(&plain, [0.0; 3], |x, y| {
         in_patch(x, y, 32, 24).then_some([A; 3])
     });
+}
+
+/// A 2 cm thick layer of water on pixel (30, 20): 20 particles 1 mm apart from depth 2 m.
+fn water_layer(cam: &Camera) -> Vec<Vec3> {
+    (0..20)
+        .map(|j| at_pixel(cam, 30.0, 20.0, 2.0 + 0.001 * j as f32))
+        .collect()
+}
+
+#[test]
+fn foam_just_behind_the_water_front_is_drawn_over_the_water() {
+    let cam = camera();
+    let water = water_layer(&cam);
+    // 1 cm behind the front: within the default surface_depth (1.35 cm), with 10 water particles
+    // in front of it.
+    let style = FrameStyle::default();
+    assert!(0.01 < style.surface_depth);
+    let f = at_pixel(&cam, 30.0, 20.0, 2.01);
+    let wet = render_frame(&cam, &water, &FoamSet::default(), None, &style);
+    let img = render_frame(&cam, &water, &foam(&[f], &[0.0]), None, &style);
+    let (w, p) = (wet.pixel(30, 20), img.pixel(30, 20));
+    // Drawn in full over the water: p = a + (1 - a) water in every channel.
+    for c in 0..3 {
+        assert!(
+            (p[c] - (A + (1.0 - A) * w[c])).abs() < 1e-6,
+            "{p:?} over {w:?}"
+        );
+    }
+    // Whiter than the water alone by at least 0.045 in blue (a (1 - 0.23) = 0.054 here).
+    assert!(p[2] - w[2] >= 0.045, "{p:?} vs {w:?}");
+    // One sort of water and foam together buries it under the 10 splats in front (about 0.029).
+    let mut all: Vec<Splat> = water
+        .iter()
+        .map(|&x| Splat {
+            x,
+            color: WATER_COLOR,
+        })
+        .collect();
+    all.push(Splat {
+        x: f,
+        color: FOAM_COLOR,
+    });
+    let mut sorted = Image::new(W, H, [0.0; 3]);
+    splat(&mut sorted, &cam, &all, A);
+    assert!(sorted.pixel(30, 20)[2] - w[2] < 0.035);
+    // Spray in front of the water is drawn in full too.
+    let spray = at_pixel(&cam, 30.0, 20.0, 1.5);
+    let img = render_frame(&cam, &water, &foam(&[spray], &[0.0]), None, &style);
+    assert!((img.pixel(30, 20)[2] - (A + (1.0 - A) * w[2])).abs() < 1e-6);
+}
+
+#[test]
+fn foam_deep_behind_many_water_layers_is_faded() {
+    let cam = camera();
+    let style = FrameStyle::default();
+    let t = style.surface_depth;
+    // 40 layers 5 mm apart from 2 m: the front is at 2 m.
+    let layers = |j: i32| 0.005 * j as f32;
+    let water: Vec<Vec3> = (0..40)
+        .map(|j| at_pixel(&cam, 30.0, 20.0, 2.0 + layers(j)))
+        .collect();
+    let wet = render_frame(&cam, &water, &FoamSet::default(), None, &style);
+    let w = wet.pixel(30, 20)[2];
+    let gain = |behind: f32| {
+        let f = at_pixel(&cam, 30.0, 20.0, 2.0 + behind);
+        let img = render_frame(&cam, &water, &foam(&[f], &[0.0]), None, &style);
+        img.pixel(30, 20)[2] - w
+    };
+    // m = the layers more than t in front of the foam; its alpha over the water is a (1 - a)^m.
+    let m = |behind: f32| (0..40).filter(|&j| layers(j) < behind - t).count() as i32;
+    assert_eq!((m(0.5 * t), m(2.0 * t), m(0.2)), (0, 3, 38));
+    let (surface, two, deep) = (gain(0.5 * t), gain(2.0 * t), gain(0.2));
+    let want = |m: i32| A * (1.0 - A).powi(m) * (1.0 - w);
+    assert!((surface - want(0)).abs() < 1e-5, "{surface}");
+    assert!((two - want(3)).abs() < 1e-5, "{two}");
+    assert!((deep - want(38)).abs() < 1e-5, "{deep}");
+    // 20 cm down (38 layers in front) it is under a tenth of the surface foam's gain.
+    assert!(deep < 0.1 * surface, "{deep} vs {surface}");
+    // And a deep bubble where no water is drawn in front is not faded.
+    let alone = render_frame(
+        &cam,
+        &[],
+        &foam(&[at_pixel(&cam, 30.0, 20.0, 2.2)], &[0.0]),
+        None,
+        &style,
+    );
+    assert!((alone.pixel(30, 20)[2] - A).abs() < 1e-6);
+}
+
+#[test]
+fn foam_alpha_follows_the_documented_rule() {
+    let s = FrameStyle::default();
+    assert_eq!(s.foam_alpha(0), A);
+    assert!((s.foam_alpha(1) - A * (1.0 - A)).abs() < 1e-9);
+    assert!((s.foam_alpha(5) - A * (1.0 - A).powi(5)).abs() < 1e-9);
+    assert!(s.foam_alpha(u32::MAX) < 1e-30);
+    let none = FrameStyle {
+        alpha: f32::NAN,
+        ..s
+    };
+    assert_eq!(none.foam_alpha(0), 0.0);
+}
+
+#[test]
+fn render_frame_does_not_depend_on_input_order() {
+    let cam = camera();
+    let mut water: Vec<Vec3> = (0..30)
+        .map(|j| at_pixel(&cam, 20.0 + (j % 5) as f32, 20.0, 2.0 + 0.003 * j as f32))
+        .collect();
+    let mut pts: Vec<Vec3> = (0..12)
+        .map(|j| at_pixel(&cam, 19.0 + (j % 7) as f32, 21.0, 1.99 + 0.01 * j as f32))
+        .collect();
+    let mut speeds: Vec<f32> = (0..12).map(|j| j as f32).collect();
+    let style = FrameStyle {
+        mode: ColorMode::AngularSpeed,
+        angular_scale: 11.0,
+        ..FrameStyle::default()
+    };
+    let a = render_frame(&cam, &water, &foam(&pts, &speeds), None, &style);
+    water.reverse();
+    pts.reverse();
+    speeds.reverse();
+    let b = render_frame(&cam, &water, &foam(&pts, &speeds), None, &style);
+    assert_eq!(a, b);
+    assert!(a.rgb.iter().any(|&v| v > 0.0));
+}
+
+#[test]
+fn with_viewport_keeps_the_view_and_scales_the_pixels() {
+    let cam = camera();
+    let p = Vec3::new(0.13, -0.07, 0.2);
+    let s = cam.project(&p).unwrap();
+    // Twice the size, same aspect: the same picture at twice the pixels.
+    let big = with_viewport(&cam, [2 * W, 2 * H]).unwrap();
+    assert_eq!(big.viewport(), [2 * W, 2 * H]);
+    let b = big.project(&p).unwrap();
+    assert!((b.x - 2.0 * s.x).abs() < 1e-3 && (b.y - 2.0 * s.y).abs() < 1e-3);
+    assert!((b.z - s.z).abs() < 1e-5);
+    // Another aspect: as if the look-at camera had been built at that viewport.
+    let wide = with_viewport(&cam, [100, 40]).unwrap();
+    let direct = Camera::new(
+        look_at(
+            Vec3::from(EYE),
+            Vec3::from(TARGET),
+            Vec3::y(),
+            FOV,
+            NEAR,
+            FAR,
+            [100, 40],
+        )
+        .unwrap(),
+    )
+    .unwrap();
+    for q in [p, Vec3::new(-0.4, 0.3, -0.5), Vec3::zeros()] {
+        let (u, v) = (wide.project(&q).unwrap(), direct.project(&q).unwrap());
+        assert!((u - v).norm() < 1e-3, "{u} vs {v}");
+    }
+    assert!(with_viewport(&cam, [0, 10]).is_err());
+}
+
+#[test]
+fn an_animation_stopped_early_says_how_many_frames_it_has() {
+    let dir = std::env::temp_dir().join(format!("spume_render_anim_{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("a.png");
+    // Announced 5 at 30 fps, 3 added (a run stopped by Ctrl-C).
+    let mut a = Animation::new(&path, 5, 30.0).unwrap();
+    let greys = [0.2f32, 0.5, 0.8];
+    for g in greys {
+        a.add(&Image::new(4, 3, [g; 3])).unwrap();
+    }
+    assert!(a.add(&Image::new(5, 3, [0.0; 3])).is_err(), "another size");
+    assert!(!path.exists(), "written through a .tmp until finish");
+    assert_eq!(a.finish().unwrap(), 3);
+    assert!(!dir.join("a.png.tmp").exists());
+    let mut r = png::Decoder::new(std::fs::File::open(&path).unwrap())
+        .read_info()
+        .unwrap();
+    let actl = r.info().animation_control.unwrap();
+    assert_eq!((actl.num_frames, actl.num_plays), (3, 0));
+    let mut buf = vec![0; r.output_buffer_size()];
+    for g in greys {
+        r.next_frame(&mut buf).unwrap();
+        let fc = r.info().frame_control.unwrap();
+        assert_eq!((fc.delay_num, fc.delay_den), (1, 30));
+        assert_eq!(buf[0], (g * 255.0).round() as u8);
+    }
+    assert!(r.next_frame(&mut buf).is_err(), "only 3 frames");
+    // Dropped without finish (an error in the run): no file, no .tmp.
+    let other = dir.join("b.png");
+    let mut b = Animation::new(&other, 2, 30.0).unwrap();
+    b.add(&Image::new(4, 3, [0.0; 3])).unwrap();
+    drop(b);
+    assert!(!other.exists() && !dir.join("b.png.tmp").exists());
+    assert!(Animation::new(&other, 0, 30.0).is_err());
+    assert!(Animation::new(&other, 2, 0.0).is_err());
+    std::fs::remove_dir_all(&dir).ok();
 }
 
 #[test]

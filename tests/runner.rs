@@ -1,5 +1,6 @@
 //! The `spume` command: every preset at the test-only tiny size for 20 frames, writing what it
-//! promises; PLY files parse with the right counts and attributes; comparison mode; Ctrl-C.
+//! promises; PLY files parse with the right counts and attributes; comparison mode; the APNG
+//! animation; Ctrl-C.
 
 #[path = "common/ply.rs"]
 mod ply;
@@ -54,6 +55,31 @@ fn png_rgb(path: &Path) -> (u32, u32, Vec<u8>) {
     assert_eq!(info.color_type, png::ColorType::Rgb);
     buf.truncate(info.buffer_size());
     (info.width, info.height, buf)
+}
+
+/// The acTL frame count of an APNG and the RGB8 pixels of each of its frames.
+fn apng_frames(path: &Path) -> (u32, Vec<Vec<u8>>) {
+    let bytes = std::fs::read(path).unwrap();
+    assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n", "{}", path.display());
+    // acTL is a chunk of its own before the image data.
+    let at = bytes
+        .windows(4)
+        .position(|w| w == b"acTL")
+        .expect("acTL chunk");
+    assert!(at < bytes.windows(4).position(|w| w == b"IDAT").unwrap());
+    let count = u32::from_be_bytes(bytes[at + 4..at + 8].try_into().unwrap());
+    let mut r = png::Decoder::new(std::io::Cursor::new(bytes))
+        .read_info()
+        .unwrap();
+    assert_eq!(r.info().animation_control.unwrap().num_frames, count);
+    let mut frames = Vec::new();
+    let mut buf = vec![0; r.output_buffer_size()];
+    while frames.len() < count as usize {
+        let info = r.next_frame(&mut buf).unwrap();
+        assert_eq!(info.color_type, png::ColorType::Rgb);
+        frames.push(buf[..info.buffer_size()].to_vec());
+    }
+    (count, frames)
 }
 
 fn stats(dir: &Path) -> Vec<String> {
@@ -187,7 +213,15 @@ fn bad_arguments_get_a_clear_error() {
 fn ctrl_c_finishes_the_frame_and_leaves_complete_files() {
     let dir = out_dir("ctrlc");
     let mut child = spume()
-        .args(["run", "dam-break", "--tiny", "--frames", "100000", "--ply"])
+        .args([
+            "run",
+            "dam-break",
+            "--tiny",
+            "--frames",
+            "100000",
+            "--ply",
+            "--png",
+        ])
         .arg("--out")
         .arg(&dir)
         .stderr(std::process::Stdio::null())
@@ -213,6 +247,9 @@ fn ctrl_c_finishes_the_frame_and_leaves_complete_files() {
         ply::read(dir.join(format!("foam_{f:04}.ply"))).unwrap();
     }
     assert!(!dir.join(format!("water_{:04}.ply", n + 1)).exists());
+    // The animation announced 100000 frames; it now says (and holds) the n written.
+    let (count, frames) = apng_frames(&dir.join("animation.png"));
+    assert_eq!((count, frames.len()), (n as u32, n));
     assert_no_tmp(&dir);
     let _ = std::fs::remove_dir_all(&dir);
 }
@@ -249,4 +286,64 @@ fn the_scene_output_table_chooses_what_is_written() {
     assert!(target.join("frame_0002.png").is_file());
     assert!(!target.join("water_0002.ply").exists());
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn png_runs_write_an_animation_of_every_frame() {
+    // Plain: the APNG's frames are the frame PNGs.
+    let dir = out_dir("animation");
+    let st = spume()
+        .args(["run", "dam-break", "--tiny", "--frames", "3", "--png"])
+        .arg("--out")
+        .arg(&dir)
+        .status()
+        .unwrap();
+    assert!(st.success());
+    let (count, frames) = apng_frames(&dir.join("animation.png"));
+    assert_eq!((count, frames.len()), (3, 3));
+    for (f, rgb) in frames.iter().enumerate() {
+        let (w, h, want) = png_rgb(&dir.join(format!("frame_{:04}.png", f + 1)));
+        assert_eq!((w, h), (160, 120));
+        assert!(*rgb == want, "animation frame {} differs", f + 1);
+    }
+    assert_no_tmp(&dir);
+    let _ = std::fs::remove_dir_all(&dir);
+
+    // --compare: the side-by-side.
+    let dir = out_dir("animation-compare");
+    let st = spume()
+        .args(["run", "dam-break", "--tiny", "--frames", "2", "--compare"])
+        .arg("--out")
+        .arg(&dir)
+        .status()
+        .unwrap();
+    assert!(st.success());
+    let (count, frames) = apng_frames(&dir.join("animation.png"));
+    assert_eq!(count, 2);
+    let (w, _, want) = png_rgb(&dir.join("compare_0002.png"));
+    assert_eq!(w, 2 * 160 + 4);
+    assert!(frames[1] == want, "the second frame is compare_0002.png");
+    let _ = std::fs::remove_dir_all(&dir);
+
+    // --no-animation, and --viewport sizes the frames (and the camera) as asked.
+    let dir = out_dir("no-animation");
+    let st = spume()
+        .args(["run", "dam-break", "--tiny", "--frames", "1", "--png"])
+        .args(["--no-animation", "--viewport", "200x150", "--out"])
+        .arg(&dir)
+        .status()
+        .unwrap();
+    assert!(st.success());
+    assert!(!dir.join("animation.png").exists());
+    let (w, h, _) = png_rgb(&dir.join("frame_0001.png"));
+    assert_eq!((w, h), (200, 150));
+    let _ = std::fs::remove_dir_all(&dir);
+    for bad in ["200", "0x10", "ax3"] {
+        let o = spume()
+            .args(["run", "dam-break", "--tiny", "--viewport", bad])
+            .output()
+            .unwrap();
+        assert_eq!(o.status.code(), Some(2), "{bad}");
+        assert!(String::from_utf8_lossy(&o.stderr).contains("--viewport"));
+    }
 }

@@ -2,7 +2,8 @@
 //! per-frame stats; list the presets; benchmark.
 
 use indicatif::{ProgressBar, ProgressStyle};
-use spume::render::preview::{render_frame, ColorMode, FrameStyle, Image};
+use spume::render::animation::Animation;
+use spume::render::preview::{render_frame, with_viewport, ColorMode, FrameStyle, Image};
 use spume::scene::{presets, Scene};
 use spume::screen::MapKind;
 use spume::{Error, Simulation, StepStats};
@@ -16,13 +17,16 @@ const USAGE: &str = "\
 usage:
   spume run <preset | scene.toml> [--preview | --paper | --tiny | --size NAME|base] [--frames N] [--fps F]
             [--out DIR] [--png] [--ply] [--maps] [--compare] [--color plain|angular|comparison]
-            [--threads N]
+            [--threads N] [--viewport WxH] [--no-animation]
   spume scenes                  list the presets
   spume bench [--steps N] [--preset NAME] [--size NAME] [--threads N]
 
 run writes into DIR (default out/<scene>): frame_NNNN.png, water_NNNN.ply, foam_NNNN.ply and
 stats.jsonl; --png/--ply/--maps choose which (default: --png --ply); --compare also carries the
 foam without the angular method (foam_baseline_NNNN.ply, compare_NNNN.png: with | without).
+With PNG output, animation.png (an APNG of every frame at the run's fps; the side-by-side with
+--compare) is written too, unless --no-animation. --viewport WxH renders (and finds foam) at
+another size: the vertical view is kept, the screen maps follow the viewport.
 Ctrl-C finishes the current frame and stops; every file written is complete.";
 
 struct Args {
@@ -140,6 +144,11 @@ fn run(mut args: Args) -> Result<i32, String> {
     let out = args.value("--out")?;
     let color = args.value("--color")?;
     let compare = args.flag("--compare");
+    let no_animation = args.flag("--no-animation");
+    let viewport = args
+        .value("--viewport")?
+        .map(|v| viewport_arg(&v))
+        .transpose()?;
     let (png, ply, maps) = (args.flag("--png"), args.flag("--ply"), args.flag("--maps"));
     if args.rest.is_empty() {
         return Err(format!("run needs a preset or a scene file\n{USAGE}"));
@@ -164,6 +173,17 @@ fn run(mut args: Args) -> Result<i32, String> {
     let mut scene_built = scene
         .build_with(size.as_deref(), threads, compare)
         .map_err(e2s)?;
+    if let Some(vp) = viewport {
+        let cam = scene_built.camera.as_ref().ok_or_else(|| {
+            format!(
+                "{}: --viewport needs a scene with a [camera] table",
+                scene.name()
+            )
+        })?;
+        let cam = with_viewport(cam, vp).map_err(|e| format!("--viewport: {}", e.message))?;
+        scene_built.sim.set_camera(cam);
+        scene_built.camera = Some(cam);
+    }
     let mut run = scene_built.run.clone();
     // Flags choose exactly what to write; without any, the scene's [output] table does.
     let outputs = if png || ply || maps {
@@ -253,13 +273,19 @@ fn run(mut args: Args) -> Result<i32, String> {
     };
     let t_run = Instant::now();
     let mut written = 0;
+    // The APNG is encoded frame by frame into animation.png.tmp and renamed after the loop (after
+    // Ctrl-C with the frames written so far; an error drops it and removes the .tmp).
+    let mut anim = (outputs.png && !no_animation)
+        .then(|| Animation::new(&out.join("animation.png"), run.frames, run.fps))
+        .transpose()
+        .map_err(e2s)?;
     for frame in 1..=run.frames {
         let t_frame = Instant::now();
         let mut steps: Vec<StepStats> = Vec::new();
         for _ in 0..steps_per_frame {
             steps.push(*sim.step(dt).map_err(e2s)?);
         }
-        write_frame(sim, &out, frame, &outputs, mode)?;
+        write_frame(sim, &out, frame, &outputs, mode, anim.as_mut())?;
         let wall = t_frame.elapsed().as_secs_f64();
         writeln!(stats_file, "{}", stats_line(sim, frame, &steps, wall))
             .and_then(|_| stats_file.flush())
@@ -282,6 +308,9 @@ fn run(mut args: Args) -> Result<i32, String> {
             break;
         }
     }
+    if let Some(a) = anim {
+        a.finish().map_err(e2s)?;
+    }
     bar.finish_and_clear();
     let total = t_run.elapsed().as_secs_f64();
     eprintln!(
@@ -302,12 +331,27 @@ fn run(mut args: Args) -> Result<i32, String> {
     Ok(0)
 }
 
+/// `--viewport WxH`.
+fn viewport_arg(v: &str) -> Result<[u32; 2], String> {
+    let bad = || format!("--viewport: cannot read `{v}` as WIDTHxHEIGHT in pixels, e.g. 800x600");
+    let (w, h) = v.split_once(['x', 'X']).ok_or_else(bad)?;
+    let (w, h) = (
+        w.trim().parse().map_err(|_| bad())?,
+        h.trim().parse().map_err(|_| bad())?,
+    );
+    if w == 0 || h == 0 {
+        return Err(bad());
+    }
+    Ok([w, h])
+}
+
 fn write_frame(
     sim: &Simulation,
     out: &Path,
     frame: u32,
     o: &Outputs,
     mode: ColorMode,
+    anim: Option<&mut Animation>,
 ) -> Result<(), String> {
     let water = sim.water();
     if o.ply {
@@ -331,10 +375,12 @@ fn write_frame(
     }
     if o.png {
         if let Some(cam) = sim.camera() {
-            let style = FrameStyle {
-                mode,
+            // Water within 2 particle radii in front of foam does not hide it.
+            let base = FrameStyle {
+                surface_depth: 2.0 * water.particle_radius,
                 ..Default::default()
             };
+            let style = FrameStyle { mode, ..base };
             let img = render_frame(
                 cam,
                 water.positions,
@@ -353,7 +399,7 @@ fn write_frame(
                     } else {
                         mode
                     },
-                    ..Default::default()
+                    ..base
                 };
                 // Outside comparison mode the frame above is already the left half.
                 let with = (mode == ColorMode::Comparison)
@@ -363,6 +409,11 @@ fn write_frame(
                 atomic(&out.join(format!("compare_{frame:04}.png")), |p| {
                     both.write_png(p)
                 })?;
+                if let Some(a) = anim {
+                    a.add(&both).map_err(e2s)?;
+                }
+            } else if let Some(a) = anim {
+                a.add(&img).map_err(e2s)?;
             }
         }
     }

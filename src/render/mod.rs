@@ -1,6 +1,7 @@
 //! Image writing: the screen maps as false-colour PNGs (the paper's Fig. 1 and Fig. 4: blue low,
-//! red high; black where no water is seen).
+//! red high; black where no water is seen), the preview renderer and its APNG animations.
 
+pub mod animation;
 pub mod preview;
 
 use crate::error::{Error, ErrorKind, Result};

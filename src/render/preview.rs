@@ -1,9 +1,11 @@
 //! Preview renderer of the paper's Sec. 4: every particle alpha-blended into a 3 x 3 pixel patch
-//! (Eq. 16), back to front. Water (0.8, 0.5, 0.3), foam white, alpha 0.07.
+//! (Eq. 16), back to front. Water (0.8, 0.5, 0.3), foam white, alpha 0.07; `render_frame` draws
+//! the foam over the water, dimmed only by the water more than `surface_depth` in front of it.
 
 use crate::error::{Error, Result};
 use crate::foam::FoamSet;
 use crate::math::camera::{Camera, ClipDepth};
+use crate::math::motion::MatrixLayout;
 use crate::math::Vec3;
 use std::path::Path;
 use std::str::FromStr;
@@ -133,14 +135,11 @@ pub struct Splat {
 /// that are not finite, behind the camera or outside near..far are skipped. `image` should have
 /// the camera's viewport size (pixels outside the image are clipped). At most u32::MAX splats.
 pub fn splat(image: &mut Image, camera: &Camera, splats: &[Splat], alpha: f32) {
-    draw(
-        image,
-        camera,
-        splats.len(),
-        |i| splats[i].x,
-        |i| splats[i].color,
-        alpha,
-    );
+    let a = clamp01(alpha);
+    for k in sorted_keys(image, camera, splats.len(), |i| splats[i].x) {
+        let c = splats[k.index as usize].color;
+        blend_patch(image, &k, |_| (c, a));
+    }
 }
 
 /// Angular speed colour (Fig. 14): blue for none, through green to red at `scale` and above.
@@ -164,7 +163,13 @@ pub struct FrameStyle {
     pub draw_water: bool,
     /// Angular speed (rad/s) drawn red in `AngularSpeed` mode.
     pub angular_scale: f32,
+    /// Water splats of a pixel less than this far (m) in front of a foam splat do not hide it.
+    /// Default `DEFAULT_SURFACE_DEPTH`; callers set 2 water particle radii.
+    pub surface_depth: f32,
 }
+
+/// Default `surface_depth` (m): 2 particle radii at 64 cells in a 1 m cube, 8 particles a cell.
+pub const DEFAULT_SURFACE_DEPTH: f32 = 0.0135;
 
 impl Default for FrameStyle {
     fn default() -> Self {
@@ -174,13 +179,28 @@ impl Default for FrameStyle {
             alpha: SPLAT_ALPHA,
             draw_water: true,
             angular_scale: 20.0,
+            surface_depth: DEFAULT_SURFACE_DEPTH,
         }
     }
 }
 
-/// Renders one frame at the camera's viewport: water splats (WATER_COLOR) then foam, all sorted
-/// together back to front. Plain: foam white. AngularSpeed: foam coloured by `foam.angular_speed`
-/// with `angular_color`. Comparison: `foam` white and `baseline` (if Some) red (BASELINE_COLOR).
+impl FrameStyle {
+    /// Alpha of a foam splat's pixel drawn over the water, `m` water splats of that pixel being
+    /// more than `surface_depth` in front of it: a (1 - a)^m, what Eq. 16 lets through them.
+    pub fn foam_alpha(&self, m: u32) -> f32 {
+        let a = clamp01(self.alpha);
+        a * (1.0 - a).powi(m.min(i32::MAX as u32) as i32)
+    }
+}
+
+/// Renders one frame at the camera's viewport with Eq. 16 in two passes, so foam on the surface
+/// is not buried under the water's splats at nearly its depth. 1: the water (WATER_COLOR) back
+/// to front, counting at each pixel a foam splat covers the water splats more than
+/// `surface_depth` in front of it (m). 2: the foam back to front over the water, each pixel with
+/// alpha `FrameStyle::foam_alpha(m)`: foam on the surface (m = 0) in full, bubbles deeper down
+/// as dim as the water in front makes them. Plain: foam white. AngularSpeed: foam coloured by
+/// `foam.angular_speed` with `angular_color`. Comparison: `foam` white and `baseline` (if Some)
+/// red (BASELINE_COLOR), sorted together.
 pub fn render_frame(
     camera: &Camera,
     water: &[Vec3],
@@ -196,40 +216,158 @@ pub fn render_frame(
         (ColorMode::Comparison, Some(b)) => b,
         _ => &empty,
     };
-    let (nw, nf) = (water.len(), foam.x.len());
+    let nf = foam.x.len();
     let pos = |i: usize| {
-        if i < nw {
-            water[i]
-        } else if i < nw + nf {
-            foam.x[i - nw]
+        if i < nf {
+            foam.x[i]
         } else {
-            baseline.x[i - nw - nf]
+            baseline.x[i - nf]
         }
     };
+    let fk = sorted_keys(&image, camera, nf + baseline.x.len(), pos);
+    let t = if style.surface_depth.is_nan() {
+        0.0
+    } else {
+        style.surface_depth.max(0.0)
+    };
+    let mut cover = Coverage::new(&image, &fk, t);
+    let a = clamp01(style.alpha);
+    for k in sorted_keys(&image, camera, water.len(), |i| water[i]) {
+        blend_patch(&mut image, &k, |i| {
+            cover.water_at(i, k.depth);
+            (WATER_COLOR, a)
+        });
+    }
+    let m = cover.counts();
     let color = |i: usize| {
-        if i < nw {
-            WATER_COLOR
-        } else if i < nw + nf {
-            match style.mode {
-                ColorMode::AngularSpeed => angular_color(
-                    foam.angular_speed.get(i - nw).copied().unwrap_or(0.0),
-                    style.angular_scale,
-                ),
-                ColorMode::Plain | ColorMode::Comparison => FOAM_COLOR,
-            }
-        } else {
+        if i >= nf {
             BASELINE_COLOR
+        } else if style.mode == ColorMode::AngularSpeed {
+            angular_color(
+                foam.angular_speed.get(i).copied().unwrap_or(0.0),
+                style.angular_scale,
+            )
+        } else {
+            FOAM_COLOR
         }
     };
-    draw(
-        &mut image,
-        camera,
-        nw + nf + baseline.x.len(),
-        pos,
-        color,
-        style.alpha,
-    );
+    let mut e = 0;
+    for k in &fk {
+        let c = color(k.index as usize);
+        blend_patch(&mut image, k, |_| {
+            e += 1;
+            (c, style.foam_alpha(m[e - 1]))
+        });
+    }
     image
+}
+
+/// For every (foam splat, pixel) pair, in the order `blend_patch` visits them: how many water
+/// splats at that pixel are nearer than the foam's depth less `t`. Memory grows with the foam
+/// (9 entries a splat), not with the water.
+struct Coverage {
+    /// Per pixel: its first entry in `by_pixel` (u32::MAX: no foam there), entries end at the
+    /// next pixel with foam.
+    start: Vec<u32>,
+    end: Vec<u32>,
+    /// Entries grouped by pixel, each group sorted by threshold: (threshold, entry).
+    by_pixel: Vec<(f32, u32)>,
+    /// Difference array over `by_pixel`: a water splat adds 1 from its first deeper threshold.
+    diff: Vec<u32>,
+}
+
+impl Coverage {
+    fn new(image: &Image, fk: &[Key], t: f32) -> Coverage {
+        let n = image.width as usize * image.height as usize;
+        let mut count = vec![0u32; n];
+        let mut entries: Vec<(u32, f32)> = Vec::with_capacity(fk.len() * 9);
+        for k in fk {
+            for_patch(image, k, |i| {
+                count[i] += 1;
+                entries.push((i as u32, k.depth - t));
+            });
+        }
+        let (mut start, mut end) = (vec![u32::MAX; n], vec![0u32; n]);
+        let mut at = 0u32;
+        for i in 0..n {
+            if count[i] > 0 {
+                start[i] = at;
+                at += count[i];
+                end[i] = start[i];
+            }
+        }
+        let mut by_pixel = vec![(0.0f32, 0u32); entries.len()];
+        for (e, &(i, th)) in entries.iter().enumerate() {
+            let i = i as usize;
+            by_pixel[end[i] as usize] = (th, e as u32);
+            end[i] += 1;
+        }
+        for i in 0..n {
+            if start[i] != u32::MAX {
+                by_pixel[start[i] as usize..end[i] as usize]
+                    .sort_unstable_by(|p, q| p.0.total_cmp(&q.0).then(p.1.cmp(&q.1)));
+            }
+        }
+        Coverage {
+            start,
+            end,
+            diff: vec![0; by_pixel.len() + 1],
+            by_pixel,
+        }
+    }
+
+    /// A water splat at `depth` covers pixel `i`.
+    fn water_at(&mut self, i: usize, depth: f32) {
+        if self.start[i] == u32::MAX {
+            return;
+        }
+        let (s, e) = (self.start[i] as usize, self.end[i] as usize);
+        let first = s + self.by_pixel[s..e].partition_point(|p| p.0 <= depth);
+        if first < e {
+            self.diff[first] = self.diff[first].wrapping_add(1);
+            self.diff[e] = self.diff[e].wrapping_sub(1);
+        }
+    }
+
+    /// The count per entry, in entry order.
+    fn counts(&self) -> Vec<u32> {
+        let mut out = vec![0u32; self.by_pixel.len()];
+        let mut run = 0u32;
+        for (j, &(_, e)) in self.by_pixel.iter().enumerate() {
+            // Groups are contiguous and each group's diff sums to 0, so one running sum works.
+            run = run.wrapping_add(self.diff[j]);
+            out[e as usize] = run;
+        }
+        out
+    }
+}
+
+/// The same camera at another viewport (e.g. `spume run --viewport`): the vertical view kept and
+/// the projection's x row scaled by old / new aspect ratio, so pixels stay square and the same
+/// aspect at twice the size sees the same picture at twice the resolution.
+pub fn with_viewport(camera: &Camera, viewport: [u32; 2]) -> Result<Camera> {
+    let mut d = camera.desc;
+    let aspect = |v: [u32; 2]| v[0] as f64 / v[1] as f64;
+    if viewport[0] > 0 && viewport[1] > 0 && viewport != d.viewport {
+        let k = aspect(d.viewport) / aspect(viewport);
+        let row0 = match d.layout {
+            MatrixLayout::Default => [0, 4, 8, 12],
+            MatrixLayout::Transposed => [0, 1, 2, 3],
+        };
+        for i in row0 {
+            d.projection[i] = (d.projection[i] as f64 * k) as f32;
+        }
+    }
+    d.viewport = viewport;
+    Camera::new(d)
+}
+
+fn clamp01(v: f32) -> f32 {
+    if v.is_nan() {
+        0.0
+    } else {
+        v.clamp(0.0, 1.0)
+    }
 }
 
 /// A particle that passed the camera tests: its depth, input index and centre pixel.
@@ -254,20 +392,8 @@ fn in_depth_range(camera: &Camera, x: &Vec3) -> bool {
     }
 }
 
-/// Eq. 16 over particles `0..n` given by position and colour.
-fn draw(
-    image: &mut Image,
-    camera: &Camera,
-    n: usize,
-    pos: impl Fn(usize) -> Vec3,
-    color: impl Fn(usize) -> [f32; 3],
-    alpha: f32,
-) {
-    let a = if alpha.is_nan() {
-        0.0
-    } else {
-        alpha.clamp(0.0, 1.0)
-    };
+/// Particles `0..n` that touch `image`, farthest first (equal depths in index order).
+fn sorted_keys(image: &Image, camera: &Camera, n: usize, pos: impl Fn(usize) -> Vec3) -> Vec<Key> {
     let (w, h) = (image.width as i64, image.height as i64);
     assert!(
         u32::try_from(n).is_ok(),
@@ -296,19 +422,35 @@ fn draw(
     }
     // Farthest first; (depth, index) is unique, so the unstable sort is deterministic.
     keys.sort_unstable_by(|p, q| q.depth.total_cmp(&p.depth).then(p.index.cmp(&q.index)));
-    let keep = 1.0 - a;
-    for k in &keys {
-        let c = color(k.index as usize);
-        let ac = [a * c[0], a * c[1], a * c[2]];
-        let (px, py) = (k.px as i64, k.py as i64);
-        for y in (py - 1).max(0)..=(py + 1).min(h - 1) {
-            let row = y as usize * image.width as usize;
-            for x in (px - 1).max(0)..=(px + 1).min(w - 1) {
-                let i = (row + x as usize) * 3;
-                let p = &mut image.rgb[i..i + 3];
-                for ch in 0..3 {
-                    p[ch] = ac[ch] + keep * p[ch];
-                }
+    keys
+}
+
+/// Calls `f` with the index of each pixel of the 3 x 3 patch around `k` inside the image, row by
+/// row.
+fn for_patch(image: &Image, k: &Key, mut f: impl FnMut(usize)) {
+    let (w, h) = (image.width as i64, image.height as i64);
+    let (px, py) = (k.px as i64, k.py as i64);
+    for y in (py - 1).max(0)..=(py + 1).min(h - 1) {
+        let row = y as usize * image.width as usize;
+        for x in (px - 1).max(0)..=(px + 1).min(w - 1) {
+            f(row + x as usize);
+        }
+    }
+}
+
+/// Eq. 16 over the 3 x 3 pixels around `k` (clipped to the image): p <- a c + (1 - a) p, with
+/// (c, a) from `shade(pixel index)`, in `for_patch` order.
+fn blend_patch(image: &mut Image, k: &Key, mut shade: impl FnMut(usize) -> ([f32; 3], f32)) {
+    let (w, h) = (image.width as i64, image.height as i64);
+    let (px, py) = (k.px as i64, k.py as i64);
+    for y in (py - 1).max(0)..=(py + 1).min(h - 1) {
+        let row = y as usize * image.width as usize;
+        for x in (px - 1).max(0)..=(px + 1).min(w - 1) {
+            let i = row + x as usize;
+            let (c, a) = shade(i);
+            let p = &mut image.rgb[i * 3..i * 3 + 3];
+            for ch in 0..3 {
+                p[ch] = a * c[ch] + (1.0 - a) * p[ch];
             }
         }
     }
