@@ -90,7 +90,7 @@
 #define SPUME_FORCE_FIELD_ATTRACTOR 1
 
 /**
- * Foam kind: spray (fewer than 6 water neighbours), ballistic.
+ * Foam kind: spray (fewer than 4 water neighbours within 2 particle radii), ballistic.
  */
 #define SPUME_FOAM_KIND_SPRAY 0
 
@@ -105,7 +105,7 @@
 #define SPUME_FOAM_KIND_SURFACE 2
 
 /**
- * Foam kind: bubble (more than 20 water neighbours), buoyant.
+ * Foam kind: bubble (more than 13 water neighbours within 2 particle radii), buoyant.
  */
 #define SPUME_FOAM_KIND_BUBBLE 3
 

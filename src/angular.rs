@@ -28,6 +28,9 @@
 //! - I_p = k m_p h^2: the paper's I = k m is in its own length units; h, the kernel support, makes
 //!   omega an angular velocity (1/s) at any scale (k = 1/30 gives d omega / dt of a few times
 //!   curl a / 2, the rotation of the fluid, exaggerated, as the paper intends).
+//! - v_p in Eq. 14 is the water's velocity field at the particle (the smooth part of a FLIP
+//!   particle's velocity): with the particles' own velocities, their noise times alpha makes a
+//!   field with sinks ahead of each particle, and the foam gathers there in dots.
 //! - Eq. 15 is applied to foam carried by the water; its change of velocity is capped at
 //!   `velocity_limit` times the local water speed. For foam on the surface (wave and surface foam)
 //!   it acts in the surface's tangent plane (normal: from the water neighbours' weighted centre to
@@ -86,6 +89,9 @@ pub fn kernel_q2(q2: f32) -> f32 {
 #[derive(Clone, Debug, Default)]
 pub struct AngularStage {
     pub omega: Vec<Vec3>,
+    /// v_p of Eq. 14 per water particle: the water's velocity field at the particle (where foam
+    /// is near; elsewhere the particle's own velocity).
+    pub v_water: Vec<Vec3>,
     /// Particles with an id at or above this are new since the last step.
     watermark: u64,
 }
@@ -183,20 +189,48 @@ impl AngularStage {
                 }
             }
         });
-        // Eq. 13.
+        // Eq. 14's v_p: the velocity field at the particle, not its FLIP velocity, whose
+        // particle-to-particle noise (times alpha) would make sinks that clump the foam.
+        self.v_water.clear();
+        self.v_water.extend_from_slice(frame.velocities);
+        exec.chunks_mut(&mut self.v_water, CHUNK, |s, c| {
+            for (o, v) in c.iter_mut().enumerate() {
+                if active(&x[s + o]) {
+                    *v = frame.velocity_field.sample(&x[s + o]);
+                }
+            }
+        });
+        // Eq. 13, for the particle's kernel neighbourhood (the volume I_p = k m h^2 stands for):
+        // its mean angular momentum over I_p.
         let inv_i = 1.0 / (p.inertia_k * frame.particle_mass * h * h);
         self.omega.resize(x.len(), Vec3::zeros());
+        let lr = &*l;
         exec.chunks_mut(&mut self.omega, CHUNK, |s, c| {
             for (o, w) in c.iter_mut().enumerate() {
-                *w = l[s + o] * inv_i;
+                let i = s + o;
+                if !active(&x[i]) {
+                    *w = lr[i] * inv_i;
+                    continue;
+                }
+                let (mut sum, mut wsum) = (Vec3::zeros(), 0.0f32);
+                grid.for_each_candidate(&x[i], h, |j| {
+                    let j = j as usize;
+                    let k = kernel_q2((x[j] - x[i]).norm_squared() * inv_h2);
+                    sum += lr[j] * k;
+                    wsum += k;
+                });
+                *w = sum / wsum.max(1e-30) * inv_i;
             }
         });
         self.watermark = ids.iter().copied().max().map_or(mark, |m| m + 1).max(mark);
     }
 
     /// Eq. 14-15 on foam velocities `v` (v_f*, after the per-kind advection), as `apply` says for
-    /// each particle, and the angular speed of each foam particle's water neighbourhood. Returns the
-    /// velocity changes applied (for the position update).
+    /// each particle, and the angular speed of each foam particle's water neighbourhood.
+    /// `spin` is the part of the velocity Eq. 15 has given each particle, carried from step to
+    /// step: alpha is a rate (1/s), and each step moves `spin` by alpha dt (at most 1) of Eq. 15's
+    /// sum evaluated with v_f = v_f* + spin; `v` then gets the new `spin` added. Not applied:
+    /// `spin` is set to zero.
     #[allow(clippy::too_many_arguments)]
     pub fn transfer(
         &self,
@@ -206,48 +240,53 @@ impl AngularStage {
         p: &AngularParams,
         xf: &[Vec3],
         v: &mut [Vec3],
+        spin: &mut [Vec3],
         apply: &[Transfer],
         speed: &mut [f32],
-    ) -> Vec<Vec3> {
+        dt: f32,
+    ) {
         let h = Self::support(frame, p);
         let inv_h2 = 1.0 / (h * h);
-        let (xw, vw, om) = (frame.positions, frame.velocities, &self.omega);
-        let mut dv = vec![Vec3::zeros(); xf.len()];
+        let (xw, vw, om) = (frame.positions, &self.v_water, &self.omega);
         let min_d2 = (0.1 * h) * (0.1 * h);
-        exec.chunks_mut3(&mut dv, v, speed, CHUNK, |s, dc, vc, sc| {
+        let rate = (p.alpha * dt).clamp(0.0, 1.0);
+        exec.chunks_mut3(spin, v, speed, CHUNK, |s, dc, vc, sc| {
             for o in 0..dc.len() {
                 let i = s + o;
-                let (x, vf) = (xf[i], vc[o]);
-                let (mut sum, mut wsum, mut spd) = (Vec3::zeros(), 0.0f32, 0.0f32);
-                let mut out = Vec3::zeros();
+                let x = xf[i];
+                let vf = vc[o] + dc[o];
+                // The foam's water neighbourhood: weighted centre, velocity, angular velocity.
+                let (mut wsum, mut spd) = (0.0f32, 0.0f32);
+                let (mut xc, mut vc_, mut wc) = (Vec3::zeros(), Vec3::zeros(), Vec3::zeros());
                 grid.for_each_candidate(&x, h, |j| {
                     let j = j as usize;
-                    let d = x - xw[j];
-                    let d2 = d.norm_squared();
-                    let w = kernel_q2(d2 * inv_h2);
+                    let w = kernel_q2((x - xw[j]).norm_squared() * inv_h2);
                     if w <= 0.0 {
                         return;
                     }
                     wsum += w;
                     spd += om[j].norm() * w;
-                    out += d * w;
-                    // Eq. 14, with |d|^2 kept above (0.1 h)^2.
-                    let w_pf = d.cross(&(vf - vw[j])) / d2.max(min_d2);
-                    sum += (om[j] - w_pf).cross(&d) * w;
+                    xc += xw[j] * w;
+                    vc_ += vw[j] * w;
+                    wc += om[j] * w;
                 });
-                if wsum <= 0.0 {
-                    sc[o] = 0.0;
+                sc[o] = if wsum > 0.0 { spd / wsum } else { 0.0 };
+                if apply[i] == Transfer::None || wsum <= 0.0 {
+                    dc[o] = Vec3::zeros();
                     continue;
                 }
-                sc[o] = spd / wsum;
-                if apply[i] == Transfer::None {
-                    continue;
-                }
-                // Eq. 15, weights normalised.
-                let mut d = sum / wsum * p.alpha;
+                let (xc, wp) = (xc / wsum, wc / wsum);
+                let _ = vc_;
+                // Eq. 14 about the neighbourhood's centre, the foam's velocity relative to the
+                // water's at the foam (the field that carries it), |d|^2 kept above (0.1 h)^2.
+                let u_f = frame.velocity_field.sample(&x);
+                let d = x - xc;
+                let w_pf = d.cross(&(vf - u_f)) / d.norm_squared().max(min_d2);
+                // Eq. 15, alpha as a rate.
+                let mut d = dc[o] + (wp - w_pf).cross(&d) * rate;
                 // On the surface: its tangent plane, where the neighbours' centre is off the foam
                 // by a tenth of the support or more (a surface to speak of).
-                let n = out / wsum;
+                let n = x - xc;
                 if apply[i] == Transfer::Tangent && n.norm_squared() > 0.01 * h * h {
                     let n = n.normalize();
                     d -= n * n.dot(&d);
@@ -255,13 +294,14 @@ impl AngularStage {
                 // Capped relative to the water's speed at the foam.
                 let cap = p.velocity_limit * frame.velocity_field.sample(&x).norm();
                 let d = d.cap_magnitude(cap);
-                if d.iter().all(|c| c.is_finite()) {
-                    vc[o] += d;
-                    dc[o] = d;
-                }
+                dc[o] = if d.iter().all(|c| c.is_finite()) {
+                    d
+                } else {
+                    Vec3::zeros()
+                };
+                vc[o] += dc[o];
             }
         });
-        dv
     }
 }
 

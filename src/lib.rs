@@ -37,6 +37,7 @@ pub mod screen;
 pub mod sim;
 pub mod stats;
 pub mod validation;
+pub mod validation_claim;
 pub mod validation_fig5;
 pub mod water;
 

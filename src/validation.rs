@@ -126,6 +126,8 @@ pub fn run_wave(
             )
         })
         .collect();
+    // Eq. 15's part of each foam velocity, carried (alpha as a rate, as in the 3D stage).
+    let mut spin = vec![Vec3::zeros(); n_foam];
     let mut out = WaveRun {
         spread: Vec::new(),
         off_wave: Vec::new(),
@@ -180,8 +182,9 @@ pub fn run_wave(
             xf.len()
         ];
         let mut speed = vec![0.0f32; xf.len()];
+        stage.v_water.clone_from(&vw);
         stage.transfer(
-            exec, &frame, &grid, &params, &xf, &mut vf, &apply, &mut speed,
+            exec, &frame, &grid, &params, &xf, &mut vf, &mut spin, &apply, &mut speed, dt,
         );
         for (x, v) in xf.iter_mut().zip(&vf) {
             *x += v * dt;

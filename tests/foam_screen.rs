@@ -274,18 +274,20 @@ fn thresholds_do_not_depend_on_the_grid_resolution() {
     );
     let (hc, hf) = (spawn_map(&bc), spawn_map(&bf));
     let overlap: f64 = hc.iter().zip(&hf).map(|(a, b)| a.min(*b)).sum();
+    // Foam is born per water particle (Table 2 counts foam against water): compare the births per
+    // water particle, which must not depend on the resolution (8 times the particles at 1/64 m).
+    let (wc, wf) = (coarse.water_count() as f64, fine.water_count() as f64);
+    let (rc, rf) = (bc.len() as f64 / wc, bf.len() as f64 / wf);
     println!(
-        "born: 1/32 m -> {}, 1/64 m -> {}; spawn-map overlap {overlap:.2}",
+        "born per water particle: 1/32 m -> {rc:.4} ({} of {wc}), 1/64 m -> {rf:.4} ({} of {wf}); spawn-map overlap {overlap:.2}",
         bc.len(),
         bf.len()
     );
-    let ratio = bc.len() as f64 / bf.len().max(1) as f64;
-    // The issue: counts within a factor 2, same regions (half of the spawn mass in common bins).
+    let ratio = rc / rf.max(1e-12);
+    // The issue: within a factor 2, same regions (half of the spawn mass in common bins).
     assert!(
         (0.5..=2.0).contains(&ratio),
-        "counts {} vs {}",
-        bc.len(),
-        bf.len()
+        "births per water particle {rc} vs {rf}"
     );
     assert!(overlap > 0.5, "spawn maps overlap only {overlap:.2}");
 }

@@ -66,6 +66,7 @@ fn foam() -> FoamSet {
         label: vec![WAVE; n],
         angular_speed: (0..n).map(|i| 12.5 * (i + 2) as f32).collect(),
         id: vec![3, BIG, BIG + 1, u64::MAX - 2, 42, (9 << 32) + 9],
+        spin: vec![Vec3::zeros(); n],
     }
 }
 

@@ -87,6 +87,7 @@ fn foam(points: &[Vec3], speeds: &[f32]) -> FoamSet {
         label: vec![SURFACE; n],
         angular_speed: speeds.to_vec(),
         id: (0..n as u64).collect(),
+        spin: vec![Vec3::zeros(); n],
     }
 }
 

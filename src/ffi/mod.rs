@@ -75,13 +75,13 @@ pub const SPUME_FORCE_FIELD_VORTEX: u32 = 0;
 /// Force field: point attractor (negative strength repels).
 pub const SPUME_FORCE_FIELD_ATTRACTOR: u32 = 1;
 
-/// Foam kind: spray (fewer than 6 water neighbours), ballistic.
+/// Foam kind: spray (fewer than 4 water neighbours within 2 particle radii), ballistic.
 pub const SPUME_FOAM_KIND_SPRAY: u32 = 0;
 /// Foam kind: wave-crest foam (born in C*), carried by the water.
 pub const SPUME_FOAM_KIND_WAVE: u32 = 1;
 /// Foam kind: surface foam, carried by the water, held together.
 pub const SPUME_FOAM_KIND_SURFACE: u32 = 2;
-/// Foam kind: bubble (more than 20 water neighbours), buoyant.
+/// Foam kind: bubble (more than 13 water neighbours within 2 particle radii), buoyant.
 pub const SPUME_FOAM_KIND_BUBBLE: u32 = 3;
 
 /// Log level: an error (also returned as a status).

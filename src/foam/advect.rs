@@ -1,6 +1,9 @@
 //! Advection per kind, then re-classification by the number of water neighbours (Ihmsen et al.
-//! 2012: fewer than 6 spray, more than 20 bubble, else foam on the surface, which keeps its label:
-//! WAVE if born in C*, else SURFACE).
+//! 2012: fewer than 6 spray, more than 20 bubble in a neighbourhood of about 33, else foam on the
+//! surface, which keeps its label: WAVE if born in C*, else SURFACE). The count is taken within the
+//! angular kernel's support (two particle radii, about 22 particles in the bulk, the bins the
+//! neighbour grid is built with) and Ihmsen's thresholds are kept as fractions of a full
+//! neighbourhood: spray below 18%, bubble above 60%.
 //! - spray: ballistic under gravity with air drag;
 //! - WAVE: carried by the water velocity field;
 //! - SURFACE: carried by the water and held together by a short-range spring between foam particles
@@ -15,9 +18,24 @@ use crate::math::Vec3;
 use crate::neighbors::NeighborGrid;
 use crate::par::{Exec, CHUNK};
 
-/// Neighbour radius for the kinds: one water cell (about 33 particles in the bulk at 8 per cell).
+/// Neighbour radius for the kinds: two water particle radii.
 fn neighbor_radius(frame: &WaterFrame) -> f32 {
-    frame.cell_size
+    2.0 * frame.particle_radius
+}
+
+/// Water particles within `neighbor_radius` in the bulk: the sphere's volume over one particle's
+/// (the cube whose half-diagonal is the radius), 4/3 pi 3 sqrt 3 = 21.8.
+pub fn full_neighbourhood() -> f32 {
+    4.0 / 3.0 * std::f32::consts::PI * 3.0 * 3f32.sqrt()
+}
+
+/// Ihmsen's 6 and 20 of about 33: (spray below, bubble above) as counts of `neighbor_radius`.
+pub fn kind_thresholds() -> (u32, u32) {
+    let full = full_neighbourhood();
+    (
+        (6.0 / 33.5 * full).round() as u32,
+        (20.0 / 33.5 * full).round() as u32,
+    )
 }
 
 /// Rest spacing of surface foam (m).
@@ -144,13 +162,14 @@ fn cohesion(exec: &Exec, f: &mut FoamSet, frame: &WaterFrame, p: &FoamParams) {
 /// Re-classifies every particle by its number of water neighbours.
 pub fn classify(exec: &Exec, f: &mut FoamSet, frame: &WaterFrame, grid: &NeighborGrid) {
     let r = neighbor_radius(frame);
+    let (spray, bubble) = kind_thresholds();
     let (x, label) = (&f.x, &f.label);
     exec.chunks_mut(&mut f.kind, CHUNK, |s, c| {
         for (o, k) in c.iter_mut().enumerate() {
             let n = grid.count_within(frame.positions, &x[s + o], r);
-            *k = if n < 6 {
+            *k = if n < spray {
                 SPRAY
-            } else if n > 20 {
+            } else if n > bubble {
                 BUBBLE
             } else {
                 label[s + o]

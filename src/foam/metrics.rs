@@ -444,6 +444,7 @@ mod tests {
             kind: kind.to_vec(),
             label: kind.to_vec(),
             angular_speed: vec![0.0; n],
+            spin: vec![Vec3::zeros(); n],
             id: (0..n as u64).collect(),
         }
     }

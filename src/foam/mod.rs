@@ -36,6 +36,8 @@ pub struct FoamSet {
     pub label: Vec<u32>,
     /// |omega| of the water around the particle (rad/s); 0 until the angular stage runs.
     pub angular_speed: Vec<f32>,
+    /// The part of the velocity Eq. 15 has given the particle (m/s), carried from step to step.
+    pub spin: Vec<crate::math::Vec3>,
     /// Stable ids, unique over the simulation's life.
     pub id: Vec<u64>,
 }
@@ -55,6 +57,7 @@ impl FoamSet {
         f(&mut self.kind, keep);
         f(&mut self.label, keep);
         f(&mut self.angular_speed, keep);
+        f(&mut self.spin, keep);
         f(&mut self.id, keep);
     }
 }
@@ -141,6 +144,7 @@ impl FoamStage {
         self.set.kind.push(label);
         self.set.label.push(label);
         self.set.angular_speed.push(0.0);
+        self.set.spin.push(crate::math::Vec3::zeros());
         self.set.id.push(id);
         self.next_id += 1;
         id
@@ -226,17 +230,19 @@ impl FoamStage {
                     _ => Transfer::Tangent,
                 })
                 .collect();
-            let dv = self.angular.transfer(
+            self.angular.transfer(
                 exec,
                 frame,
                 agrid,
                 &ap,
                 &f.x,
                 &mut f.v,
+                &mut f.spin,
                 &apply,
                 &mut f.angular_speed,
+                dt,
             );
-            for (x, d) in f.x.iter_mut().zip(&dv) {
+            for (x, d) in f.x.iter_mut().zip(&f.spin) {
                 *x += d * dt;
             }
         } else {
@@ -260,8 +266,10 @@ impl FoamStage {
                 &ap,
                 &b.x,
                 &mut b.v,
+                &mut b.spin,
                 &none,
                 &mut b.angular_speed,
+                dt,
             );
         } else {
             self.baseline = None;
@@ -348,6 +356,7 @@ fn push_into(
     s.kind.push(label);
     s.label.push(label);
     s.angular_speed.push(0.0);
+    s.spin.push(crate::math::Vec3::zeros());
     s.id.push(id);
 }
 
