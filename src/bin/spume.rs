@@ -395,8 +395,15 @@ fn write_frame(
     if o.png {
         if let Some(cam) = sim.camera() {
             // Water within 2 particle radii in front of foam does not hide it.
+            // Fig. 14's colours: red at the 90th percentile of this frame's foam angular speeds
+            // (the method exaggerates omega; a fixed scale saturates), at least the default.
+            let mut speeds: Vec<f32> = sim.foam().angular_speed.clone();
+            speeds.retain(|s| s.is_finite());
+            speeds.sort_by(f32::total_cmp);
+            let p90 = speeds.get(speeds.len() * 9 / 10).copied().unwrap_or(0.0);
             let base = FrameStyle {
                 surface_depth: 2.0 * water.particle_radius,
+                angular_scale: p90.max(FrameStyle::default().angular_scale),
                 ..Default::default()
             };
             let style = FrameStyle { mode, ..base };
