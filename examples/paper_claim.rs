@@ -5,7 +5,10 @@
 //!
 //! cargo run --release --example paper_claim [-- SIZE [PRESET ...]]
 
-use spume::validation_claim::compare;
+use spume::validation_claim::{compare, MeanMetrics};
+
+/// A table row: its name and the measure it shows.
+type Row = (&'static str, fn(&MeanMetrics) -> f64);
 
 fn main() {
     let mut args = std::env::args().skip(1);
@@ -28,27 +31,17 @@ fn main() {
         let (w, b) = (c.with, c.baseline);
         println!("{p} ({size}, 2 s, {} water):", c.water);
         println!("  {:<28} {:>12} {:>12}", "", "with", "baseline");
-        println!("  {:<28} {:>12.0} {:>12.0}", "foam", w.count, b.count);
-        println!(
-            "  {:<28} {:>12.3} {:>12.3}",
-            "bubble fraction", w.bubble_fraction, b.bubble_fraction
-        );
-        println!(
-            "  {:<28} {:>12.3} {:>12.3}",
-            "Clark-Evans R", w.clark_evans_r, b.clark_evans_r
-        );
-        println!(
-            "  {:<28} {:>12.3} {:>12.3}",
-            "slip RMS (m/s)", w.slip_rms, b.slip_rms
-        );
-        println!(
-            "  {:<28} {:>12.3} {:>12.3}",
-            "spread (m)", w.spread, b.spread
-        );
-        println!(
-            "  {:<28} {:>12.2} {:>12.2}",
-            "sector max / min", w.sector_ratio, b.sector_ratio
-        );
+        let rows: [Row; 6] = [
+            ("foam", |m| m.count),
+            ("bubble fraction", |m| m.bubble_fraction),
+            ("Clark-Evans R", |m| m.clark_evans_r),
+            ("slip RMS (m/s)", |m| m.slip_rms),
+            ("spread (m)", |m| m.spread),
+            ("sector max / min", |m| m.sector_ratio),
+        ];
+        for (name, f) in rows {
+            println!("  {name:<28} {:>12.3} {:>12.3}", f(&w), f(&b));
+        }
         let mut check = |ok: bool, what: &str| {
             println!("  {} {what}", if ok { "holds: " } else { "FAILS: " });
             if !ok {

@@ -28,9 +28,13 @@
 //! - I_p = k m_p h^2: the paper's I = k m is in its own length units; h, the kernel support, makes
 //!   omega an angular velocity (1/s) at any scale (k = 1/30 gives d omega / dt of a few times
 //!   curl a / 2, the rotation of the fluid, exaggerated, as the paper intends).
-//! - v_p in Eq. 14 is the water's velocity field at the particle (the smooth part of a FLIP
-//!   particle's velocity): with the particles' own velocities, their noise times alpha makes a
-//!   field with sinks ahead of each particle, and the foam gathers there in dots.
+//! - Eq. 14-15 are taken about the foam's kernel neighbourhood (its weighted centre x_p and mean
+//!   omega_p, as Fig. 5 turns each neighbourhood about its centre), with the foam's velocity
+//!   relative to the water's field at the foam: per particle, the particles' own scatter (FLIP
+//!   noise in v_p and omega_p) times alpha made a field with sinks at the water particles, and the
+//!   foam gathered there in dots.
+//! - alpha is a rate (1/s), as Fig. 5 reads it, and the velocity Eq. 15 gives the foam (`spin`) is
+//!   carried from step to step: each step relaxes the foam's relative rotation toward omega_p.
 //! - Eq. 15 is applied to foam carried by the water; its change of velocity is capped at
 //!   `velocity_limit` times the local water speed. For foam on the surface (wave and surface foam)
 //!   it acts in the surface's tangent plane (normal: from the water neighbours' weighted centre to
@@ -67,7 +71,7 @@ pub fn torque(r: &Vec3, f: &Vec3) -> Vec3 {
 pub enum Transfer {
     /// Not applied (spray; the comparison set).
     None,
-    /// The whole velocity change (bubbles; the 2D Fig. 9 validation).
+    /// The whole velocity change (the 2D Fig. 9 validation, which has no surface).
     Full,
     /// Its component in the surface's tangent plane (wave and surface foam).
     Tangent,
@@ -89,9 +93,6 @@ pub fn kernel_q2(q2: f32) -> f32 {
 #[derive(Clone, Debug, Default)]
 pub struct AngularStage {
     pub omega: Vec<Vec3>,
-    /// v_p of Eq. 14 per water particle: the water's velocity field at the particle (where foam
-    /// is near; elsewhere the particle's own velocity).
-    pub v_water: Vec<Vec3>,
     /// Particles with an id at or above this are new since the last step.
     watermark: u64,
 }
@@ -189,37 +190,12 @@ impl AngularStage {
                 }
             }
         });
-        // Eq. 14's v_p: the velocity field at the particle, not its FLIP velocity, whose
-        // particle-to-particle noise (times alpha) would make sinks that clump the foam.
-        self.v_water.clear();
-        self.v_water.extend_from_slice(frame.velocities);
-        exec.chunks_mut(&mut self.v_water, CHUNK, |s, c| {
-            for (o, v) in c.iter_mut().enumerate() {
-                if active(&x[s + o]) {
-                    *v = frame.velocity_field.sample(&x[s + o]);
-                }
-            }
-        });
-        // Eq. 13, for the particle's kernel neighbourhood (the volume I_p = k m h^2 stands for):
-        // its mean angular momentum over I_p.
+        // Eq. 13.
         let inv_i = 1.0 / (p.inertia_k * frame.particle_mass * h * h);
         self.omega.resize(x.len(), Vec3::zeros());
-        let lr = &*l;
         exec.chunks_mut(&mut self.omega, CHUNK, |s, c| {
             for (o, w) in c.iter_mut().enumerate() {
-                let i = s + o;
-                if !active(&x[i]) {
-                    *w = lr[i] * inv_i;
-                    continue;
-                }
-                let (mut sum, mut wsum) = (Vec3::zeros(), 0.0f32);
-                grid.for_each_candidate(&x[i], h, |j| {
-                    let j = j as usize;
-                    let k = kernel_q2((x[j] - x[i]).norm_squared() * inv_h2);
-                    sum += lr[j] * k;
-                    wsum += k;
-                });
-                *w = sum / wsum.max(1e-30) * inv_i;
+                *w = l[s + o] * inv_i;
             }
         });
         self.watermark = ids.iter().copied().max().map_or(mark, |m| m + 1).max(mark);
@@ -247,7 +223,7 @@ impl AngularStage {
     ) {
         let h = Self::support(frame, p);
         let inv_h2 = 1.0 / (h * h);
-        let (xw, vw, om) = (frame.positions, &self.v_water, &self.omega);
+        let (xw, om) = (frame.positions, &self.omega);
         let min_d2 = (0.1 * h) * (0.1 * h);
         let rate = (p.alpha * dt).clamp(0.0, 1.0);
         exec.chunks_mut3(spin, v, speed, CHUNK, |s, dc, vc, sc| {
@@ -255,9 +231,9 @@ impl AngularStage {
                 let i = s + o;
                 let x = xf[i];
                 let vf = vc[o] + dc[o];
-                // The foam's water neighbourhood: weighted centre, velocity, angular velocity.
+                // The foam's water neighbourhood: weighted centre and angular velocity.
                 let (mut wsum, mut spd) = (0.0f32, 0.0f32);
-                let (mut xc, mut vc_, mut wc) = (Vec3::zeros(), Vec3::zeros(), Vec3::zeros());
+                let (mut xc, mut wc) = (Vec3::zeros(), Vec3::zeros());
                 grid.for_each_candidate(&x, h, |j| {
                     let j = j as usize;
                     let w = kernel_q2((x - xw[j]).norm_squared() * inv_h2);
@@ -267,7 +243,6 @@ impl AngularStage {
                     wsum += w;
                     spd += om[j].norm() * w;
                     xc += xw[j] * w;
-                    vc_ += vw[j] * w;
                     wc += om[j] * w;
                 });
                 sc[o] = if wsum > 0.0 { spd / wsum } else { 0.0 };
@@ -276,24 +251,21 @@ impl AngularStage {
                     continue;
                 }
                 let (xc, wp) = (xc / wsum, wc / wsum);
-                let _ = vc_;
                 // Eq. 14 about the neighbourhood's centre, the foam's velocity relative to the
-                // water's at the foam (the field that carries it), |d|^2 kept above (0.1 h)^2.
+                // water's at the foam (the field that carries it), |r|^2 kept above (0.1 h)^2.
                 let u_f = frame.velocity_field.sample(&x);
-                let d = x - xc;
-                let w_pf = d.cross(&(vf - u_f)) / d.norm_squared().max(min_d2);
+                let r = x - xc;
+                let w_pf = r.cross(&(vf - u_f)) / r.norm_squared().max(min_d2);
                 // Eq. 15, alpha as a rate.
-                let mut d = dc[o] + (wp - w_pf).cross(&d) * rate;
-                // On the surface: its tangent plane, where the neighbours' centre is off the foam
-                // by a tenth of the support or more (a surface to speak of).
-                let n = x - xc;
-                if apply[i] == Transfer::Tangent && n.norm_squared() > 0.01 * h * h {
-                    let n = n.normalize();
+                let mut d = dc[o] + (wp - w_pf).cross(&r) * rate;
+                // On the surface: its tangent plane (normal r), where the neighbours' centre is
+                // off the foam by a tenth of the support or more (a surface to speak of).
+                if apply[i] == Transfer::Tangent && r.norm_squared() > 0.01 * h * h {
+                    let n = r.normalize();
                     d -= n * n.dot(&d);
                 }
                 // Capped relative to the water's speed at the foam.
-                let cap = p.velocity_limit * frame.velocity_field.sample(&x).norm();
-                let d = d.cap_magnitude(cap);
+                let d = d.cap_magnitude(p.velocity_limit * u_f.norm());
                 dc[o] = if d.iter().all(|c| c.is_finite()) {
                     d
                 } else {

@@ -53,4 +53,9 @@ impl WaterFrame<'_> {
     pub fn is_empty(&self) -> bool {
         self.positions.is_empty()
     }
+    /// Volume one water particle stands for (m^3): the cube whose half-diagonal is its radius
+    /// (the solver's radius is half the diagonal of a particle's share of a cell).
+    pub fn particle_volume(&self) -> f32 {
+        (2.0 * self.particle_radius / 3f32.sqrt()).powi(3)
+    }
 }

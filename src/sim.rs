@@ -196,7 +196,6 @@ impl Simulation {
         if !self.water.kills.is_empty() {
             let kills = &self.water.kills;
             let sets = std::iter::once(&mut self.foam.set).chain(self.foam.baseline.as_mut());
-            let mut removed = false;
             for set in sets {
                 let keep: Vec<bool> = set
                     .x
@@ -205,20 +204,19 @@ impl Simulation {
                     .collect();
                 if keep.iter().any(|k| !k) {
                     set.retain_mask(&keep);
-                    removed = true;
                 }
             }
-            // The measures are of the foam that is left.
-            let remeasure = (removed && self.desc.foam.metrics).then(|| self.foam_metrics());
             let st = &mut self.foam.stats;
             st.count = self.foam.set.len() as u32;
             st.by_kind = [0; 4];
             for &k in &self.foam.set.kind {
                 st.by_kind[(k as usize).min(3)] += 1;
             }
-            if let Some((m, b)) = remeasure {
-                (st.metrics, st.baseline_metrics) = (Some(m), b);
-            }
+        }
+        // The measures of the paper's claim, once per step, of the foam that is left.
+        if self.desc.foam.metrics {
+            let (m, b) = self.foam_metrics();
+            (self.foam.stats.metrics, self.foam.stats.baseline_metrics) = (Some(m), b);
         }
         self.stats = StepStats {
             step: self.water.steps,

@@ -182,7 +182,6 @@ pub fn run_wave(
             xf.len()
         ];
         let mut speed = vec![0.0f32; xf.len()];
-        stage.v_water.clone_from(&vw);
         stage.transfer(
             exec, &frame, &grid, &params, &xf, &mut vf, &mut spin, &apply, &mut speed, dt,
         );

@@ -25,6 +25,11 @@ const NEAR: f32 = 0.1;
 const FAR: f32 = 10.0;
 
 fn desc() -> CameraDesc {
+    desc_at([W, H])
+}
+
+/// The test camera at another viewport.
+fn desc_at(viewport: [u32; 2]) -> CameraDesc {
     look_at(
         Vec3::from(EYE),
         Vec3::from(TARGET),
@@ -32,7 +37,7 @@ fn desc() -> CameraDesc {
         FOV,
         NEAR,
         FAR,
-        [W, H],
+        viewport,
     )
     .unwrap()
 }
@@ -431,19 +436,7 @@ fn with_viewport_keeps_the_view_and_scales_the_pixels() {
     assert!((b.z - s.z).abs() < 1e-5);
     // Another aspect: as if the look-at camera had been built at that viewport.
     let wide = with_viewport(&cam, [100, 40]).unwrap();
-    let direct = Camera::new(
-        look_at(
-            Vec3::from(EYE),
-            Vec3::from(TARGET),
-            Vec3::y(),
-            FOV,
-            NEAR,
-            FAR,
-            [100, 40],
-        )
-        .unwrap(),
-    )
-    .unwrap();
+    let direct = Camera::new(desc_at([100, 40])).unwrap();
     for q in [p, Vec3::new(-0.4, 0.3, -0.5), Vec3::zeros()] {
         let (u, v) = (wide.project(&q).unwrap(), direct.project(&q).unwrap());
         assert!((u - v).norm() < 1e-3, "{u} vs {v}");

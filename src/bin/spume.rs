@@ -397,15 +397,19 @@ fn write_frame(
             // Water within 2 particle radii in front of foam does not hide it.
             // Fig. 14's colours: red at the 90th percentile of this frame's foam angular speeds
             // (the method exaggerates omega; a fixed scale saturates), at least the default.
-            let mut speeds: Vec<f32> = sim.foam().angular_speed.clone();
-            speeds.retain(|s| s.is_finite());
-            speeds.sort_by(f32::total_cmp);
-            let p90 = speeds.get(speeds.len() * 9 / 10).copied().unwrap_or(0.0);
-            let base = FrameStyle {
+            let mut base = FrameStyle {
                 surface_depth: 2.0 * water.particle_radius,
-                angular_scale: p90.max(FrameStyle::default().angular_scale),
                 ..Default::default()
             };
+            if mode == ColorMode::AngularSpeed {
+                let mut speeds: Vec<f32> = sim.foam().angular_speed.clone();
+                speeds.retain(|s| s.is_finite());
+                let k = speeds.len() * 9 / 10;
+                if k < speeds.len() {
+                    let p90 = *speeds.select_nth_unstable_by(k, f32::total_cmp).1;
+                    base.angular_scale = p90.max(base.angular_scale);
+                }
+            }
             let style = FrameStyle { mode, ..base };
             let img = render_frame(
                 cam,

@@ -23,15 +23,11 @@ fn neighbor_radius(frame: &WaterFrame) -> f32 {
     2.0 * frame.particle_radius
 }
 
-/// Water particles within `neighbor_radius` in the bulk: the sphere's volume over one particle's
-/// (the cube whose half-diagonal is the radius), 4/3 pi 3 sqrt 3 = 21.8.
-pub fn full_neighbourhood() -> f32 {
-    4.0 / 3.0 * std::f32::consts::PI * 3.0 * 3f32.sqrt()
-}
-
-/// Ihmsen's 6 and 20 of about 33: (spray below, bubble above) as counts of `neighbor_radius`.
-pub fn kind_thresholds() -> (u32, u32) {
-    let full = full_neighbourhood();
+/// Ihmsen's 6 and 20 of about 33: (spray below, bubble above) as counts within `neighbor_radius`
+/// of a full neighbourhood there (its sphere over one particle's volume: 21.8).
+pub fn kind_thresholds(frame: &WaterFrame) -> (u32, u32) {
+    let full =
+        4.0 / 3.0 * std::f32::consts::PI * neighbor_radius(frame).powi(3) / frame.particle_volume();
     (
         (6.0 / 33.5 * full).round() as u32,
         (20.0 / 33.5 * full).round() as u32,
@@ -162,7 +158,7 @@ fn cohesion(exec: &Exec, f: &mut FoamSet, frame: &WaterFrame, p: &FoamParams) {
 /// Re-classifies every particle by its number of water neighbours.
 pub fn classify(exec: &Exec, f: &mut FoamSet, frame: &WaterFrame, grid: &NeighborGrid) {
     let r = neighbor_radius(frame);
-    let (spray, bubble) = kind_thresholds();
+    let (spray, bubble) = kind_thresholds(frame);
     let (x, label) = (&f.x, &f.label);
     exec.chunks_mut(&mut f.kind, CHUNK, |s, c| {
         for (o, k) in c.iter_mut().enumerate() {

@@ -15,6 +15,7 @@ use crate::neighbors::NeighborGrid;
 use crate::par::Exec;
 use crate::screen::{self, ScreenMaps, ScreenParams};
 use metrics::{FoamMetrics, MetricsAxis};
+
 use std::time::Instant;
 
 /// Foam kinds as the C ABI numbers them.
@@ -225,8 +226,7 @@ impl FoamStage {
                 .iter()
                 .map(|&k| match k {
                     _ if !p.angular_momentum => Transfer::None,
-                    SPRAY => Transfer::None,
-                    BUBBLE => Transfer::None,
+                    SPRAY | BUBBLE => Transfer::None,
                     _ => Transfer::Tangent,
                 })
                 .collect();
@@ -333,10 +333,6 @@ impl FoamStage {
             st.by_kind[k as usize] += 1;
         }
         st.timings = tm;
-        if p.metrics {
-            let (m, b) = self.measure(exec, frame, camera, &MetricsAxis::for_frame(frame));
-            (st.metrics, st.baseline_metrics) = (Some(m), b);
-        }
         self.stats = st;
         self.steps += 1;
     }

@@ -50,8 +50,7 @@ pub fn spawn(
     let r = frame.particle_radius;
     let eye = cam.eye();
     let fwd = cam.forward_world();
-    // One water particle's volume: the cube whose half-diagonal is the particle radius.
-    let per_volume = 1.0 / (2.0 * r / 3f32.sqrt()).powi(3);
+    let per_volume = 1.0 / frame.particle_volume();
     let mut out = Vec::new();
     for (ti, t) in tris.iter().enumerate() {
         let w =
