@@ -11,6 +11,18 @@ pub enum Transfer {
     Apic,
 }
 
+/// Where the water the foam stages read comes from.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum WaterSource {
+    /// spume's own FLIP solver (default).
+    #[default]
+    Simulated,
+    /// The host's particles, handed over before every step (`Simulation::set_water_particles`):
+    /// no FLIP runs; the domain and cell size still give the grid the foam stages use for the
+    /// velocity field and the neighbour search.
+    Host,
+}
+
 /// Everything a simulation is created with. Units are SI: metres, seconds, kilograms.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SimDesc {
@@ -53,6 +65,8 @@ pub struct SimDesc {
     pub particle_separation: f32,
     /// Foam settings (the paper's Table 1). Read by the foam stages.
     pub foam: FoamParams,
+    /// spume's FLIP or the host's own particles. Default `WaterSource::Simulated`.
+    pub water_source: WaterSource,
 }
 
 /// Foam settings with the paper's Table 1 defaults.
@@ -240,6 +254,7 @@ impl Default for SimDesc {
             reseed: true,
             particle_separation: 0.5,
             foam: FoamParams::default(),
+            water_source: WaterSource::Simulated,
         }
     }
 }

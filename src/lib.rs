@@ -41,11 +41,12 @@ pub mod validation_claim;
 pub mod validation_fig5;
 pub mod water;
 
-pub use desc::{FoamParams, SimDesc, Transfer};
+pub use desc::{FoamParams, SimDesc, Transfer, WaterSource};
 pub use error::{Error, ErrorKind, Result};
 pub use frame::{VelocityField, WaterFrame};
 pub use math::motion::MatrixLayout;
 pub use sim::{EmitterId, ForceFieldId, KillRegionId, Simulation, SolidId, StepStats};
 pub use water::emitters::{EmitterDesc, EmitterShape};
 pub use water::forces::{Attractor, ForceField, Vortex};
+pub use water::host::WaterInput;
 pub use water::{WaterStats, WaterTimings};

@@ -133,6 +133,30 @@ impl Simulation {
         &self.stats
     }
 
+    /// Scene calls build spume's own water; a host-water simulation has none.
+    fn simulated(&self, call: &str) -> Result<()> {
+        if self.water.is_host_fed() {
+            return Err(Error::invalid(format!(
+                "{call}: this simulation's water comes from the host (water_source = Host); scene calls need spume's own water (water_source = Simulated)"
+            )));
+        }
+        Ok(())
+    }
+
+    /// Host-water simulations (`WaterSource::Host`): the water the next `step` finds foam on,
+    /// copied in. Particles are matched to the last frame by `ids` (L rides with them; see
+    /// `WaterInput`). Rejected with the index of the first bad particle, nothing changed, if a
+    /// value is not finite or a position is outside the domain; `CapacityExceeded` above
+    /// `max_water_particles`. An error on a simulation with spume's own water.
+    pub fn set_water_particles(&mut self, input: &crate::WaterInput) -> Result<()> {
+        if !self.water.is_host_fed() {
+            return Err(Error::invalid(
+                "set_water_particles: this simulation runs its own water (water_source = Simulated); create it with water_source = Host to hand it your particles",
+            ));
+        }
+        self.water.set_host_water(input)
+    }
+
     fn new_id(&mut self) -> u32 {
         let id = self.next_object;
         self.next_object += 1;
@@ -179,7 +203,11 @@ impl Simulation {
         }
         let exec = &self.exec;
         let water = &mut self.water;
-        let ws = exec.install(|| water.step(exec, dt));
+        let ws = if water.is_host_fed() {
+            exec.install(|| water.host_step(exec, dt))?
+        } else {
+            exec.install(|| water.step(exec, dt))
+        };
         self.last_dt = dt;
         // The angular momentum rides in the water's carried channel; the water never reads it.
         let mut l = std::mem::take(&mut self.water.p.aux);
@@ -236,6 +264,7 @@ impl Simulation {
         max: impl Into<Vec3>,
         velocity: impl Into<Vec3>,
     ) -> Result<usize> {
+        self.simulated("add_fluid_box")?;
         let (min, max) = (vec3("box min", min)?, vec3("box max", max)?);
         let velocity = vec3("velocity", velocity)?;
         check_box(min, max)?;
@@ -255,6 +284,7 @@ impl Simulation {
 
     /// A solid box, given in its local frame (world = local until a transform is set).
     pub fn add_solid_box(&mut self, min: impl Into<Vec3>, max: impl Into<Vec3>) -> Result<SolidId> {
+        self.simulated("add_solid_box")?;
         let (min, max) = (vec3("box min", min)?, vec3("box max", max)?);
         check_box(min, max)?;
         Ok(self.add_solid(Shape::Box {
@@ -265,6 +295,7 @@ impl Simulation {
 
     /// A solid sphere, given in its local frame.
     pub fn add_solid_sphere(&mut self, center: impl Into<Vec3>, radius: f32) -> Result<SolidId> {
+        self.simulated("add_solid_sphere")?;
         let center = vec3("sphere center", center)?;
         if !(radius.is_finite() && radius > 0.0) {
             return Err(Error::invalid(format!(
@@ -277,6 +308,7 @@ impl Simulation {
     /// A closed, watertight triangle mesh (vertex positions in its local frame, 3 indices per
     /// triangle), turned into a signed distance field.
     pub fn add_solid_mesh(&mut self, positions: &[[f32; 3]], indices: &[u32]) -> Result<SolidId> {
+        self.simulated("add_solid_mesh")?;
         let pts: Vec<Vec3> = positions.iter().map(|p| Vec3::from(*p)).collect();
         let mesh = TriMesh::new(&pts, indices)?;
         let sdf = MeshSdf::new(&self.exec, mesh, self.water.dims.dx);
@@ -383,6 +415,7 @@ impl Simulation {
     }
 
     pub fn add_emitter(&mut self, desc: EmitterDesc) -> Result<EmitterId> {
+        self.simulated("add_emitter")?;
         desc.validate()?;
         let id = self.new_id();
         self.water.emitters.push(Emitter {
@@ -437,6 +470,7 @@ impl Simulation {
         min: impl Into<Vec3>,
         max: impl Into<Vec3>,
     ) -> Result<KillRegionId> {
+        self.simulated("add_kill_box")?;
         let (min, max) = (vec3("box min", min)?, vec3("box max", max)?);
         check_box(min, max)?;
         let id = self.new_id();
@@ -457,6 +491,7 @@ impl Simulation {
     }
 
     pub fn add_force_field(&mut self, field: ForceField) -> Result<ForceFieldId> {
+        self.simulated("add_force_field")?;
         field.validate()?;
         let id = self.new_id();
         self.water.fields.push((id, field));

@@ -35,6 +35,67 @@ impl Wave {
     }
 }
 
+/// Eq. 17 lifted to 3D, as water a host hands over (`WaterSource::Host`): a tank `size` = (L, H, W)
+/// of water whose surface is eta(x, z, t) = y0 sin(2 pi x / lambda0 + phi(z)) cos(2 pi f0 t), with
+/// the crest bent along z by phi(z) = bend sin(2 pi z / W). Each particle keeps its lattice place
+/// (x0, s, z0): x = x0 + v0 t (wrapped into [0, L)), y = s (H + eta). Used by the host-water bench
+/// and the Python host example (which computes the same in numpy).
+#[derive(Clone, Copy, Debug)]
+pub struct WaveTank {
+    pub size: [f32; 3],
+    pub wave: Wave,
+    pub bend: f32,
+}
+
+impl WaveTank {
+    /// The tank of `spume bench --host-water` and the Python host example: 2 x 0.25 x 1 m, a 1 m/s
+    /// wave of 0.5 m wavelength, 6 cm amplitude, at 1 Hz.
+    pub fn demo() -> WaveTank {
+        WaveTank {
+            size: [2.0, 0.25, 1.0],
+            wave: Wave {
+                v0: 1.0,
+                y0: 0.06,
+                lambda0: 0.5,
+                f0: 1.0,
+            },
+            bend: 1.0,
+        }
+    }
+
+    /// `n` particles (about: a whole lattice) at time `t`, with stable ids 0..n.
+    pub fn particles(&self, n: usize, t: f32) -> (Vec<[f32; 3]>, Vec<[f32; 3]>) {
+        let [l, h, w] = self.size;
+        let c = (n as f32 / (l * h * w)).cbrt();
+        let (nx, ny, nz) = [l, h, w].map(|e| ((e * c).round() as usize).max(1)).into();
+        let tau = std::f32::consts::TAU;
+        let (k, om) = (tau / self.wave.lambda0, tau * self.wave.f0);
+        let (y0, v0) = (self.wave.y0, self.wave.v0);
+        let mut x = Vec::with_capacity(nx * ny * nz);
+        let mut v = Vec::with_capacity(nx * ny * nz);
+        for iz in 0..nz {
+            for iy in 0..ny {
+                for ix in 0..nx {
+                    let (a, b, e) = (
+                        (ix as f32 + 0.5) / nx as f32,
+                        (iy as f32 + 0.5) / ny as f32,
+                        (iz as f32 + 0.5) / nz as f32,
+                    );
+                    let (x0, z0) = (a * l, e * w);
+                    let px = (x0 + v0 * t).rem_euclid(l);
+                    let ph = k * px + self.bend * (tau * z0 / w).sin();
+                    let eta = y0 * ph.sin() * (om * t).cos();
+                    let deta =
+                        y0 * (k * v0 * ph.cos() * (om * t).cos() - om * ph.sin() * (om * t).sin());
+                    x.push([px, b * (h + eta), z0]);
+                    v.push([v0, b * deta, 0.0]);
+                }
+            }
+        }
+        (x, v)
+    }
+}
+
 /// Water velocity at a point: the kernel-weighted mean of the water particles (the foam's v_f*).
 struct Sph<'a> {
     x: &'a [Vec3],

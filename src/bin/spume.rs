@@ -21,6 +21,7 @@ usage:
             [--threads N] [--viewport WxH] [--no-animation]
   spume scenes                  list the presets
   spume bench [--steps N] [--preset NAME] [--size NAME] [--threads N]
+  spume bench --host-water [--particles N] [--viewport WxH] [--steps N] [--threads N]
 
 run writes into DIR (default out/<scene>): frame_NNNN.png, water_NNNN.ply, foam_NNNN.ply and
 stats.jsonl (with the foam's measures: clumping, slip, spread, symmetry); --png/--ply/--maps
@@ -29,7 +30,9 @@ choose which (default: --png --ply); --compare also carries the foam without the
 With PNG output, animation.png (an APNG of every frame at the run's fps; the side-by-side with
 --compare) is written too, unless --no-animation. --viewport WxH renders (and finds foam) at
 another size: the vertical view is kept, the screen maps follow the viewport.
-Ctrl-C finishes the current frame and stops; every file written is complete.";
+Ctrl-C finishes the current frame and stops; every file written is complete.
+bench --host-water times the foam alone on water handed over as a host would (Eq. 17's wave
+in a 2 x 0.25 x 1 m tank, 130 k particles), at 400x300 and 800x600 unless --viewport.";
 
 struct Args {
     rest: Vec<String>,
@@ -607,6 +610,9 @@ fn stats_line(
 fn bench(mut args: Args) -> Result<i32, String> {
     let steps: usize = args.parsed("--steps")?.unwrap_or(60);
     let threads: Option<u32> = args.parsed("--threads")?;
+    if args.flag("--host-water") {
+        return host_bench(args, steps, threads.unwrap_or(2));
+    }
     let preset = args.value("--preset")?.unwrap_or_else(|| "tornado".into());
     let size = size_arg(&mut args)?.unwrap_or_else(|| "preview".into());
     args.done()?;
@@ -648,6 +654,93 @@ fn bench(mut args: Args) -> Result<i32, String> {
         );
         for (stage, ms) in spume::stats::stage_medians(timed) {
             println!("  {stage:<25}{:.4}", ms / 1e3);
+        }
+        println!(
+            "  foam particles at the end {}, peak RSS {:.0} MB\n",
+            sim.foam().len(),
+            spume::stats::peak_rss_mb()
+        );
+    }
+    Ok(0)
+}
+
+/// `spume bench --host-water`: the foam pipeline alone on host-fed water (Eq. 17's wave in 3D).
+fn host_bench(mut args: Args, steps: usize, threads: u32) -> Result<i32, String> {
+    use spume::math::camera::{look_at, Camera};
+    use spume::validation::WaveTank;
+    use spume::{SimDesc, WaterInput, WaterSource};
+    let n: usize = args.parsed("--particles")?.unwrap_or(130_000);
+    let viewports = match args.value("--viewport")? {
+        Some(v) => vec![viewport_arg(&v)?],
+        None => vec![[400, 300], [800, 600]],
+    };
+    args.done()?;
+    if !(10..=100_000).contains(&steps) {
+        return Err("--steps must be in [10, 100000] (the first 5 are not timed)".into());
+    }
+    if !(1000..=16_000_000).contains(&n) {
+        return Err("--particles must be in [1000, 16000000]".into());
+    }
+    let tank = WaveTank::demo();
+    let dt = 1.0 / 60.0;
+    for vp in viewports {
+        let mut sim = Simulation::new(SimDesc {
+            domain_max: [2.0, 0.5, 1.0],
+            cell_size: 1.0 / 32.0,
+            worker_count: threads,
+            water_source: WaterSource::Host,
+            max_water_particles: n as u32 * 2,
+            ..Default::default()
+        })
+        .map_err(e2s)?;
+        let cam = look_at(
+            [1.0, 0.9, 2.4].into(),
+            [1.0, 0.15, 0.5].into(),
+            spume::math::Vec3::y(),
+            45f32.to_radians(),
+            0.05,
+            10.0,
+            vp,
+        )
+        .and_then(Camera::new)
+        .map_err(e2s)?;
+        sim.set_camera(cam);
+        let (x, _) = tank.particles(n, 0.0);
+        let ids: Vec<u64> = (0..x.len() as u64).collect();
+        println!(
+            "host water: {} particles (Eq. 17 wave, 2 x 0.25 x 1 m), grid {:?}, camera {}x{}, {} workers, dt {dt:.4} s, {steps} steps",
+            x.len(),
+            sim.resolution(),
+            vp[0],
+            vp[1],
+            sim.worker_count()
+        );
+        let mut rows = Vec::with_capacity(steps);
+        let mut walls = Vec::with_capacity(steps);
+        let mut feeds = Vec::with_capacity(steps);
+        for i in 0..steps {
+            let (x, v) = tank.particles(n, (i + 1) as f32 * dt);
+            let t = Instant::now();
+            sim.set_water_particles(&WaterInput {
+                positions: &x,
+                velocities: &v,
+                ids: Some(&ids),
+                ..Default::default()
+            })
+            .map_err(e2s)?;
+            let fed = t.elapsed().as_secs_f64();
+            rows.push(*sim.step(dt).map_err(e2s)?);
+            walls.push(t.elapsed().as_secs_f64());
+            feeds.push(fed);
+        }
+        let timed = &rows[5..];
+        let med = |v: &[f64]| spume::stats::median(v[5..].to_vec()) * 1e3;
+        println!("  median ms/frame (set + step)  {:.2}", med(&walls));
+        println!("  set_water_particles           {:.2}", med(&feeds));
+        for (stage, ms) in spume::stats::stage_medians(timed) {
+            if ms > 0.0 {
+                println!("  {stage:<30}{ms:.2}");
+            }
         }
         println!(
             "  foam particles at the end {}, peak RSS {:.0} MB\n",

@@ -853,6 +853,7 @@ fn sim_desc_from_c(c: &SpumeSimDesc) -> Call<SimDesc> {
         max_pressure_iterations: c.max_pressure_iterations,
         reseed: bool01(c.reseed, "reseed")?,
         particle_separation: c.particle_separation,
+        water_source: crate::desc::WaterSource::Simulated,
         foam: FoamParams {
             max_foam_particles: c.max_foam_particles,
             angular_momentum: bool01(c.angular_momentum, "angular_momentum")?,

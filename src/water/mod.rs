@@ -5,6 +5,7 @@ pub mod emitters;
 pub mod extrapolate;
 pub mod forces;
 pub mod grid;
+pub mod host;
 pub mod mesh;
 pub mod particles;
 pub mod pressure;
@@ -118,6 +119,10 @@ pub struct Flip {
     next_id: u64,
     pub time: f64,
     pub steps: u64,
+    /// Host-fed water (`WaterSource::Host`): what is kept between the host's frames.
+    host: Option<host::HostState>,
+    /// The host's particle radius (m); 0 = from the cell size.
+    host_radius: f32,
 }
 
 impl Flip {
@@ -156,22 +161,34 @@ impl Flip {
             next_id: 0,
             time: 0.0,
             steps: 0,
+            host: (desc.water_source == crate::desc::WaterSource::Host)
+                .then(host::HostState::default),
+            host_radius: 0.0,
         })
     }
 
     /// Mass of one particle (kg).
     pub fn particle_mass(&self) -> f32 {
-        self.density * self.dims.dx.powi(3) / self.ppc as f32
+        self.density * self.particle_volume()
     }
 
     /// Volume one particle stands for (m^3).
     pub fn particle_volume(&self) -> f32 {
-        self.dims.dx.powi(3) / self.ppc as f32
+        if self.host_radius > 0.0 {
+            (2.0 * self.host_radius / 3f32.sqrt()).powi(3)
+        } else {
+            self.dims.dx.powi(3) / self.ppc as f32
+        }
     }
 
-    /// Radius of a particle for surfaces and splatting (m): half the diagonal of its share of a cell.
+    /// Radius of a particle for surfaces and splatting (m): half the diagonal of its share of a
+    /// cell (or the host's radius for host-fed water).
     pub fn particle_radius(&self) -> f32 {
-        0.5 * 3f32.sqrt() * self.dims.dx / (self.ppc as f32).cbrt()
+        if self.host_radius > 0.0 {
+            self.host_radius
+        } else {
+            0.5 * 3f32.sqrt() * self.dims.dx / (self.ppc as f32).cbrt()
+        }
     }
 
     /// Solids, emitter or domain changed: the cached geometry must be rebuilt.

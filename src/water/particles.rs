@@ -113,6 +113,16 @@ impl CellIndex {
 
 /// Stable counting sort of the particles by cell; returns the cell index.
 pub fn sort_by_cell(exec: &Exec, dims: &Dims, p: &mut Particles) -> CellIndex {
+    sort_by_cell_perm(exec, dims, p).0
+}
+
+/// `sort_by_cell`, also giving the permutation applied (new[i] = old[perm[i]]); None when the
+/// particles were sorted already.
+pub fn sort_by_cell_perm(
+    exec: &Exec,
+    dims: &Dims,
+    p: &mut Particles,
+) -> (CellIndex, Option<Vec<u32>>) {
     let n = p.len();
     let ncell = dims.cells();
     let mut keys = vec![0u32; n];
@@ -133,6 +143,7 @@ pub fn sort_by_cell(exec: &Exec, dims: &Dims, p: &mut Particles) -> CellIndex {
         start[c + 1] += start[c];
     }
     let sorted = keys.windows(2).all(|w| w[0] <= w[1]);
+    let mut applied = None;
     if !sorted {
         let mut next = start.clone();
         let mut perm = vec![0u32; n];
@@ -142,8 +153,9 @@ pub fn sort_by_cell(exec: &Exec, dims: &Dims, p: &mut Particles) -> CellIndex {
             *slot += 1;
         }
         p.permute(exec, &perm);
+        applied = Some(perm);
     }
-    CellIndex { start }
+    (CellIndex { start }, applied)
 }
 
 /// Cell index of unsorted particles (counts only; `start` not valid for ranges).
