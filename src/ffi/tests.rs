@@ -1,0 +1,249 @@
+//! Unit tests of the C ABI.
+
+use super::sim::default_sim_desc;
+use super::status::Call;
+use super::versioned::{read_versioned, write_versioned, Versioned};
+use super::*;
+use crate::math::camera::{look_at, Camera};
+use crate::math::Vec3;
+use std::ffi::{c_char, CStr};
+
+fn new_sim() -> *mut SpumeSim {
+    let mut d = default_sim_desc();
+    d.domain_max = [0.5, 0.5, 0.5];
+    d.worker_count = 1;
+    let mut out = std::ptr::null_mut();
+    assert_eq!(unsafe { spume_sim_create(&d, &mut out) }, SPUME_OK);
+    assert!(!out.is_null());
+    out
+}
+
+fn last_error(sim: *const SpumeSim) -> String {
+    let mut buf = [0 as c_char; 512];
+    unsafe { spume_last_error(sim, buf.as_mut_ptr(), buf.len()) };
+    unsafe { CStr::from_ptr(buf.as_ptr()) }
+        .to_string_lossy()
+        .into_owned()
+}
+
+#[test]
+fn stats_carry_the_foam_measures_when_asked() {
+    let mut d = default_sim_desc();
+    d.metrics = 2;
+    let mut out = std::ptr::null_mut();
+    assert_eq!(
+        unsafe { spume_sim_create(&d, &mut out) },
+        SPUME_ERR_INVALID_ARGUMENT
+    );
+    for metrics in [0u32, 1] {
+        let mut d = default_sim_desc();
+        assert_eq!(d.metrics, 0, "off by default");
+        d.domain_max = [0.5, 0.25, 0.25];
+        d.worker_count = 1;
+        d.compare_baseline = 1;
+        d.metrics = metrics;
+        let mut sim = std::ptr::null_mut();
+        assert_eq!(unsafe { spume_sim_create(&d, &mut sim) }, SPUME_OK);
+        // SAFETY: a live handle from spume_sim_create.
+        let s = unsafe { &mut *sim };
+        s.sim
+            .add_fluid_box([0.0; 3], [0.15, 0.2, 0.25], [0.0; 3])
+            .unwrap();
+        let cam = look_at(
+            Vec3::new(0.25, 0.3, 1.0),
+            Vec3::new(0.25, 0.1, 0.1),
+            Vec3::y(),
+            0.8,
+            0.05,
+            10.0,
+            [200, 150],
+        )
+        .unwrap();
+        s.sim.set_camera(Camera::new(cam).unwrap());
+        for _ in 0..30 {
+            assert_eq!(unsafe { spume_sim_step(sim, 1.0 / 120.0) }, SPUME_OK);
+        }
+        let mut st = SpumeStats {
+            struct_size: std::mem::size_of::<SpumeStats>(),
+            ..Default::default()
+        };
+        assert_eq!(unsafe { spume_sim_get_stats(sim, &mut st) }, SPUME_OK);
+        assert_eq!(
+            (st.metrics_valid, st.baseline_metrics_valid),
+            (metrics, metrics)
+        );
+        // SAFETY: as above; no call is in flight.
+        let f = unsafe { &*sim }.sim.stats().foam;
+        match (f.metrics, f.baseline_metrics) {
+            (Some(m), Some(b)) => {
+                assert_eq!(st.foam_visible, m.visible);
+                assert_eq!(st.foam_sectors, m.sectors);
+                for (c, r) in [
+                    (st.foam_clark_evans_r, m.clark_evans_r),
+                    (st.foam_slip_rms, m.slip_rms),
+                    (st.foam_spread, m.spread),
+                    (st.foam_sector_ratio, m.sector_ratio),
+                    (st.baseline_clark_evans_r, b.clark_evans_r),
+                    (st.baseline_slip_rms, b.slip_rms),
+                    (st.baseline_spread, b.spread),
+                    (st.baseline_sector_ratio, b.sector_ratio),
+                ] {
+                    assert_eq!(c.to_bits(), r.to_bits());
+                }
+                assert_eq!(
+                    (st.baseline_count, st.baseline_by_kind),
+                    (b.count, b.by_kind)
+                );
+                assert_eq!(st.baseline_visible, b.visible);
+                assert_eq!(st.baseline_sectors, b.sectors);
+                assert!(st.foam_count > 0 && st.foam_spread.is_finite());
+            }
+            (None, None) => {
+                assert_eq!(metrics, 0);
+                assert_eq!(
+                    (st.foam_visible, st.foam_spread, st.baseline_count),
+                    (0, 0.0, 0)
+                );
+            }
+            _ => panic!("both sets are measured, or neither"),
+        }
+        assert_eq!(st.step, 30);
+        unsafe { spume_sim_destroy(sim) };
+    }
+}
+
+#[test]
+fn a_panic_poisons_the_handle_and_destroy_still_works() {
+    let sim = new_sim();
+    let r = with_sim_mut(sim, |_| -> Call<()> { panic!("boom") });
+    assert_eq!(finish(sim, r), SPUME_ERR_PANICKED);
+    assert!(last_error(sim).contains("boom"), "{}", last_error(sim));
+    assert_eq!(unsafe { spume_sim_step(sim, 0.01) }, SPUME_ERR_POISONED);
+    let mut b = std::mem::MaybeUninit::<SpumeWaterBuffer>::uninit();
+    assert_eq!(
+        unsafe { spume_sim_get_water_buffer(sim, b.as_mut_ptr()) },
+        SPUME_ERR_POISONED
+    );
+    unsafe { spume_sim_destroy(sim) };
+}
+
+#[test]
+fn versioned_structs_are_checked() {
+    let mut d = std::mem::MaybeUninit::<SpumeSimDesc>::zeroed();
+    let size = std::mem::size_of::<SpumeSimDesc>();
+    let init = |d: &mut std::mem::MaybeUninit<SpumeSimDesc>, v, n| unsafe {
+        spume_sim_desc_init(d.as_mut_ptr(), v, n)
+    };
+    assert_eq!(init(&mut d, 2, size), SPUME_ERR_ABI_MISMATCH);
+    assert_eq!(init(&mut d, 1, 4), SPUME_ERR_ABI_MISMATCH);
+    assert_eq!(init(&mut d, 1, size), SPUME_OK);
+    let mut desc = unsafe { d.assume_init() };
+    assert_eq!(desc.max_substeps, 8);
+    // A larger struct from a newer header is read up to our size.
+    desc.struct_size = size + 64;
+    let mut out = std::ptr::null_mut();
+    desc.worker_count = 1;
+    desc.domain_max = [0.25; 3];
+    assert_eq!(unsafe { spume_sim_create(&desc, &mut out) }, SPUME_OK);
+    unsafe { spume_sim_destroy(out) };
+    // Smaller than the published struct.
+    desc.struct_size = size - 8;
+    assert_eq!(
+        unsafe { spume_sim_create(&desc, &mut out) },
+        SPUME_ERR_ABI_MISMATCH
+    );
+    assert!(out.is_null());
+    assert!(last_error(std::ptr::null()).contains("struct_size"));
+}
+
+/// A later version of a struct: `b` appended after ABI 1 published `a`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Later {
+    struct_size: usize,
+    a: u32,
+    b: f64,
+}
+impl Versioned for Later {
+    fn offsets() -> Vec<usize> {
+        vec![
+            0,
+            std::mem::offset_of!(Later, a),
+            std::mem::offset_of!(Later, b),
+        ]
+    }
+    fn defaults() -> Self {
+        Later {
+            struct_size: 0,
+            a: 1,
+            b: 2.5,
+        }
+    }
+    fn min_size() -> usize {
+        std::mem::offset_of!(Later, a) + 4
+    }
+}
+
+#[test]
+fn an_older_smaller_struct_gets_defaults_for_the_fields_it_lacks() {
+    // An old caller's struct: struct_size and a only (12 bytes of data, 16 with padding).
+    #[repr(C)]
+    struct Old {
+        struct_size: usize,
+        a: u32,
+    }
+    let old = Old {
+        struct_size: std::mem::size_of::<Old>(),
+        a: 7,
+    };
+    let got = read_versioned(&old as *const Old as *const Later, "later")
+        .ok()
+        .unwrap();
+    assert_eq!((got.a, got.b), (7, 2.5), "a read, b defaulted");
+    // Writing back never goes past the caller's size.
+    let mut buf = [0xAAu8; 32];
+    buf[..8].copy_from_slice(&std::mem::size_of::<Old>().to_ne_bytes());
+    let v = Later {
+        struct_size: 16,
+        a: 9,
+        b: 1.0,
+    };
+    assert!(write_versioned(buf.as_mut_ptr() as *mut Later, &v, "later").is_ok());
+    assert_eq!(u32::from_ne_bytes(buf[8..12].try_into().unwrap()), 9);
+    assert!(
+        buf[16..].iter().all(|&x| x == 0xAA),
+        "wrote past struct_size"
+    );
+    // Below the first published size: refused.
+    let tiny = Old {
+        struct_size: 8,
+        a: 0,
+    };
+    assert!(read_versioned(&tiny as *const Old as *const Later, "later").is_err());
+}
+
+#[test]
+fn create_errors_reach_the_thread_and_truncate_cleanly() {
+    let mut d = default_sim_desc();
+    d.cell_size = -1.0;
+    let mut out = 1 as *mut SpumeSim;
+    assert_eq!(
+        unsafe { spume_sim_create(&d, &mut out) },
+        SPUME_ERR_INVALID_ARGUMENT
+    );
+    assert!(out.is_null(), "out_sim must be NULL on failure");
+    let full = last_error(std::ptr::null());
+    assert!(full.contains("cell_size"), "{full}");
+    let mut small = [1 as c_char; 8];
+    let need = unsafe { spume_last_error(std::ptr::null(), small.as_mut_ptr(), small.len()) };
+    assert_eq!(need, full.len() + 1);
+    assert_eq!(small[7], 0);
+    let got = unsafe { CStr::from_ptr(small.as_ptr()) }
+        .to_string_lossy()
+        .into_owned();
+    assert_eq!(got, full[..7]);
+    assert_eq!(
+        unsafe { spume_sim_create(&d, std::ptr::null_mut()) },
+        SPUME_ERR_NULL_ARGUMENT
+    );
+}
