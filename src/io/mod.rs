@@ -1,6 +1,8 @@
-//! File exports of the simulation state for DCC tools (Blender, Houdini).
+//! File exports of the simulation state for DCC tools (Blender, Houdini), and water caches read
+//! back from them.
 
 pub mod ply;
+mod ply_read;
 
 use crate::error::{Error, ErrorKind, Result};
 use std::ffi::OsString;

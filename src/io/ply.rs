@@ -3,6 +3,9 @@
 //!
 //! Files are written to `<path>.tmp` and renamed over `path` once complete, so an interrupted
 //! write leaves the old file (or none) and at most a stale `.tmp`.
+//!
+//! The reader of water caches (PLY point clouds from spume, Houdini, Blender or a FLIP solver) is
+//! here too: [`read_water_ply`] and [`cache_frames`].
 
 use crate::error::{Error, ErrorKind, Result};
 use crate::foam::FoamSet;
@@ -10,6 +13,8 @@ use crate::math::Vec3;
 use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::Path;
+
+pub use super::ply_read::{cache_frames, read_water_ply, WaterPoints, ID_NAMES, VELOCITY_NAMES};
 
 /// Bytes of records encoded per write.
 const CHUNK_BYTES: usize = 256 * 1024;
