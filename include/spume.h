@@ -22,7 +22,7 @@
 /**
  * Version of the ABI this header describes; spume_abi_version() returns the library's.
  */
-#define SPUME_ABI_VERSION 1
+#define SPUME_ABI_VERSION 2
 
 /**
  * Matrix layout: translation at elements 12..14 (OpenGL, glm, Unity, Unreal, DirectXMath, Houdini, nalgebra).
@@ -63,6 +63,17 @@
  * Velocity transfer: APIC.
  */
 #define SPUME_TRANSFER_APIC 1
+
+/**
+ * Water source: spume's own FLIP (default).
+ */
+#define SPUME_WATER_SOURCE_SIMULATED 0
+
+/**
+ * Water source: the host's particles, handed over with spume_sim_set_water_particles before
+ * each step; no FLIP runs and the scene calls are refused.
+ */
+#define SPUME_WATER_SOURCE_HOST 1
 
 /**
  * Emitter shape: box with half_extents.
@@ -338,6 +349,12 @@ typedef struct SpumeSimDesc {
    * SpumeStats fields from metrics_valid on), 0 = off (default). Changes no particle.
    */
   uint32_t metrics;
+  /**
+   * SPUME_WATER_SOURCE_SIMULATED (default: spume's FLIP) or SPUME_WATER_SOURCE_HOST (your
+   * particles, spume_sim_set_water_particles; the domain and cell_size still give the grid the
+   * foam stages use for the velocity field and the neighbour search).
+   */
+  uint32_t water_source;
 } SpumeSimDesc;
 
 /**
@@ -618,6 +635,48 @@ typedef struct SpumeWaterBuffer {
    */
   uint64_t generation;
 } SpumeWaterBuffer;
+
+/**
+ * The host's water for the next step (SPUME_WATER_SOURCE_HOST). Fill with
+ * SPUME_WATER_INPUT_INIT, then set count and the arrays (tightly packed, count entries each).
+ */
+typedef struct SpumeWaterInput {
+  /**
+   * sizeof(SpumeWaterInput) as the caller compiled it (set by SPUME_WATER_INPUT_INIT).
+   */
+  size_t struct_size;
+  /**
+   * SPUME_ABI_VERSION as the caller compiled it (set by SPUME_WATER_INPUT_INIT).
+   */
+  uint32_t abi_version;
+  /**
+   * Number of water particles (at most max_water_particles).
+   */
+  size_t count;
+  /**
+   * 3 floats per particle (m), inside the domain.
+   */
+  const float *positions;
+  /**
+   * 3 floats per particle (m/s), at the end of the step.
+   */
+  const float *velocities;
+  /**
+   * Optional (NULL): stable ids, one per particle (a particle keeps its id from frame to
+   * frame). Angular momentum L rides with them, and the acceleration is the change of the same
+   * particle's velocity. NULL: every frame's particles are new (see README, "Foam on your water").
+   */
+  const uint64_t *ids;
+  /**
+   * Optional (NULL): 3 floats per particle, the non-gravitational force per unit mass over the
+   * step (m/s^2). NULL: derived from the change of velocity of the same id, minus gravity.
+   */
+  const float *forces;
+  /**
+   * Radius of one particle (m); 0 = from cell_size and particles_per_cell (default).
+   */
+  float particle_radius;
+} SpumeWaterInput;
 
 /**
  * What a simulation is, after create: the grid the desc gave (the domain rounded up to whole
@@ -1229,6 +1288,22 @@ SpumeStatus spume_sim_get_screen_map(const struct SpumeSim *sim,
 SpumeStatus spume_sim_get_water_buffer(const struct SpumeSim *sim, struct SpumeWaterBuffer *out);
 
 /**
+ * Fills a SpumeWaterInput with the defaults. Use SPUME_WATER_INPUT_INIT(&input).
+ */
+SpumeStatus spume_water_input_init(struct SpumeWaterInput *input,
+                                   uint32_t abi_version,
+                                   size_t input_size);
+
+/**
+ * Hands the host's water particles to a SPUME_WATER_SOURCE_HOST simulation (copied in); the next
+ * spume_sim_step finds and moves foam on them. Rejected, with nothing changed: on a simulated-water
+ * sim; a NaN or out-of-domain particle (the message gives the index of the first); a repeated id;
+ * count above max_water_particles (SPUME_ERR_CAPACITY_EXCEEDED).
+ */
+SpumeStatus spume_sim_set_water_particles(struct SpumeSim *sim,
+                                          const struct SpumeWaterInput *input);
+
+/**
  * Fills out with what the simulation is (see SpumeSimInfo). out->struct_size must be set.
  */
 SpumeStatus spume_sim_get_info(const struct SpumeSim *sim, struct SpumeSimInfo *out);
@@ -1250,6 +1325,8 @@ SpumeStatus spume_sim_get_stats(const struct SpumeSim *sim, struct SpumeStats *o
 #define SPUME_EMITTER_DESC_INIT(e) spume_emitter_desc_init((e), SPUME_ABI_VERSION, sizeof(*(e)))
 /** Fills a SpumeForceFieldDesc with the defaults. */
 #define SPUME_FORCE_FIELD_DESC_INIT(f) spume_force_field_desc_init((f), SPUME_ABI_VERSION, sizeof(*(f)))
+/** Fills a SpumeWaterInput with the defaults. */
+#define SPUME_WATER_INPUT_INIT(w) spume_water_input_init((w), SPUME_ABI_VERSION, sizeof(*(w)))
 /** Prepares a SpumeStats for spume_sim_get_stats. */
 #define SPUME_STATS_INIT(s) ((s)->struct_size = sizeof(*(s)))
 /** Prepares a SpumeSimInfo for spume_sim_get_info. */

@@ -19,6 +19,9 @@ usage:
   spume run <preset | scene.toml> [--preview | --paper | --tiny | --size NAME|base] [--frames N] [--fps F]
             [--out DIR] [--png] [--ply] [--maps] [--compare] [--color plain|angular|comparison]
             [--threads N] [--viewport WxH] [--no-animation]
+  spume foam <cache> --fps F (--scene scene.toml | --eye X,Y,Z --target X,Y,Z [--fov DEG])
+            [--viewport WxH] [--cell-size M] [--radius M] [--frames N] [--out DIR] [--png] [--ply]
+            [--compare] [--color plain|angular|comparison] [--threads N] [--no-animation]
   spume scenes                  list the presets
   spume bench [--steps N] [--preset NAME] [--size NAME] [--threads N]
   spume bench --host-water [--particles N] [--viewport WxH] [--steps N] [--threads N]
@@ -31,6 +34,13 @@ With PNG output, animation.png (an APNG of every frame at the run's fps; the sid
 --compare) is written too, unless --no-animation. --viewport WxH renders (and finds foam) at
 another size: the vertical view is kept, the screen maps follow the viewport.
 Ctrl-C finishes the current frame and stops; every file written is complete.
+foam adds foam to a water cache on disk: <cache> is a directory of PLY files, or a pattern
+with a # run or %04d (frame_####.ply), one file per frame at F frames per second, with x y z
+and a velocity (vx vy vz or velocity_x ...; an integer id is used when present). The camera comes
+from the scene's [camera] (its [sim] gives the domain and cell size, its [foam] the foam settings)
+or from --eye/--target; without a scene the domain is the cache's bounds (padded) and the cell
+size twice the particle spacing unless --cell-size. It writes foam_NNNN.ply, frame_NNNN.png,
+animation.png and stats.jsonl like run (--ply/--png choose).
 bench --host-water times the foam alone on water handed over as a host would (Eq. 17's wave
 in a 2 x 0.25 x 1 m tank, 130 k particles), at 400x300 and 800x600 unless --viewport.";
 
@@ -87,6 +97,7 @@ fn main() {
         "run" => run(args),
         "scenes" => scenes(args),
         "bench" => bench(args),
+        "foam" => foam(args),
         other => Err(format!("unknown command `{other}`\n{USAGE}")),
     };
     match r {
@@ -139,6 +150,8 @@ struct Outputs {
     png: bool,
     ply: bool,
     maps: bool,
+    /// Also the water's PLY (not for `foam`: the water is the host's).
+    water_ply: bool,
 }
 
 fn run(mut args: Args) -> Result<i32, String> {
@@ -192,12 +205,18 @@ fn run(mut args: Args) -> Result<i32, String> {
     let mut run = scene_built.run.clone();
     // Flags choose exactly what to write; without any, the scene's [output] table does.
     let outputs = if png || ply || maps {
-        Outputs { png, ply, maps }
+        Outputs {
+            png,
+            ply,
+            maps,
+            water_ply: ply,
+        }
     } else {
         Outputs {
             png: run.png,
             ply: run.ply,
             maps: run.maps,
+            water_ply: run.ply,
         }
     };
     let compare = compare || run.compare;
@@ -235,17 +254,6 @@ fn run(mut args: Args) -> Result<i32, String> {
     std::fs::write(out.join("scene.toml"), scene.source())
         .map_err(|e| format!("cannot write {}/scene.toml: {e}", out.display()))?;
 
-    let stop = Arc::new(AtomicBool::new(false));
-    {
-        let stop = stop.clone();
-        // A second Ctrl-C stops at once.
-        let _ = ctrlc::set_handler(move || {
-            if stop.swap(true, Ordering::SeqCst) {
-                std::process::exit(130);
-            }
-        });
-    }
-
     let sim = &mut scene_built.sim;
     let (steps_per_frame, dt) = run.steps_per_frame();
     eprintln!(
@@ -260,11 +268,58 @@ fn run(mut args: Args) -> Result<i32, String> {
         sim.worker_count(),
         out.display()
     );
+    let frames = Frames {
+        out: &out,
+        count: run.frames,
+        fps: run.fps,
+        outputs,
+        mode,
+        animation: !no_animation,
+        compare,
+    };
+    frame_loop(sim, &frames, |sim, _| {
+        (0..steps_per_frame)
+            .map(|_| sim.step(dt).copied().map_err(e2s))
+            .collect()
+    })
+}
+
+/// What a run of frames writes.
+struct Frames<'a> {
+    out: &'a Path,
+    count: u32,
+    fps: f32,
+    outputs: Outputs,
+    mode: ColorMode,
+    animation: bool,
+    compare: bool,
+}
+
+/// Runs `f.count` frames (`advance` steps the simulation through one), writing each frame's files,
+/// stats.jsonl and the animation; Ctrl-C finishes the frame and stops (exit code 130).
+fn frame_loop(
+    sim: &mut Simulation,
+    f: &Frames,
+    mut advance: impl FnMut(&mut Simulation, u32) -> Result<Vec<StepStats>, String>,
+) -> Result<i32, String> {
+    let (out, outputs, mode) = (f.out, &f.outputs, f.mode);
+    let run = f;
+    let stop = Arc::new(AtomicBool::new(false));
+    {
+        let stop = stop.clone();
+        // A second Ctrl-C stops at once.
+        let _ = ctrlc::set_handler(move || {
+            if stop.swap(true, Ordering::SeqCst) {
+                std::process::exit(130);
+            }
+        });
+    }
+
     let mut stats_file = std::fs::File::create(out.join("stats.jsonl"))
         .map_err(|e| format!("cannot write {}/stats.jsonl: {e}", out.display()))?;
     let tty = std::io::stderr().is_terminal();
     let bar = if tty {
-        let b = ProgressBar::new(run.frames as u64);
+        let b = ProgressBar::new(run.count as u64);
         b.set_style(
             ProgressStyle::with_template(
                 "{elapsed_precise} [{bar:30}] frame {pos}/{len}  ETA {eta}  {msg}",
@@ -284,17 +339,14 @@ fn run(mut args: Args) -> Result<i32, String> {
         Default::default();
     // The APNG is encoded frame by frame into animation.png.tmp and renamed after the loop (after
     // Ctrl-C with the frames written so far; an error drops it and removes the .tmp).
-    let mut anim = (outputs.png && !no_animation)
-        .then(|| Animation::new(&out.join("animation.png"), run.frames, run.fps))
+    let mut anim = (outputs.png && f.animation)
+        .then(|| Animation::new(&out.join("animation.png"), run.count, run.fps))
         .transpose()
         .map_err(e2s)?;
-    for frame in 1..=run.frames {
+    for frame in 1..=run.count {
         let t_frame = Instant::now();
-        let mut steps: Vec<StepStats> = Vec::new();
-        for _ in 0..steps_per_frame {
-            steps.push(*sim.step(dt).map_err(e2s)?);
-        }
-        write_frame(sim, &out, frame, &outputs, mode, anim.as_mut())?;
+        let steps = advance(sim, frame)?;
+        write_frame(sim, out, frame, outputs, mode, anim.as_mut())?;
         let wall = t_frame.elapsed().as_secs_f64();
         // Measured once a frame, on demand (the same as FoamParams::metrics would give).
         let measured = sim.foam_metrics();
@@ -319,9 +371,9 @@ fn run(mut args: Args) -> Result<i32, String> {
         if tty {
             bar.set_position(frame as u64);
             bar.set_message(msg);
-        } else if frame == run.frames || frame % (run.frames / 10).max(1) == 0 {
-            let left = t_run.elapsed().as_secs_f64() / frame as f64 * (run.frames - frame) as f64;
-            eprintln!("frame {frame}/{}  {msg}  ETA {left:.0} s", run.frames);
+        } else if frame == run.count || frame % (run.count / 10).max(1) == 0 {
+            let left = t_run.elapsed().as_secs_f64() / frame as f64 * (run.count - frame) as f64;
+            eprintln!("frame {frame}/{}  {msg}  ETA {left:.0} s", run.count);
         }
         if stop.load(Ordering::SeqCst) {
             break;
@@ -340,10 +392,10 @@ fn run(mut args: Args) -> Result<i32, String> {
         spume::stats::peak_rss_mb(),
         sim.foam().len()
     );
-    if compare {
+    if f.compare {
         print_measures(&recent, run.fps);
     }
-    if written < run.frames {
+    if written < run.count {
         eprintln!(
             "interrupted: frames 1..={written} are complete in {}",
             out.display()
@@ -376,7 +428,7 @@ fn write_frame(
     anim: Option<&mut Animation>,
 ) -> Result<(), String> {
     let water = sim.water();
-    if o.ply {
+    if o.water_ply {
         let omega = sim.water_angular_velocities();
         let speeds: Vec<f32> = omega.iter().map(|w| w.norm()).collect();
         // The PLY writer goes through a .tmp file and a rename itself.
@@ -388,6 +440,8 @@ fn write_frame(
             water.ids,
         )
         .map_err(e2s)?;
+    }
+    if o.ply {
         spume::io::ply::write_foam_ply(&out.join(format!("foam_{frame:04}.ply")), sim.foam())
             .map_err(e2s)?;
         if let Some(b) = sim.baseline_foam() {
@@ -749,4 +803,264 @@ fn host_bench(mut args: Args, steps: usize, threads: u32) -> Result<i32, String>
         );
     }
     Ok(0)
+}
+
+/// A point `X,Y,Z`.
+fn point_arg(name: &str, v: &str) -> Result<spume::math::Vec3, String> {
+    let p: Vec<f32> = v
+        .split(',')
+        .map(|c| c.trim().parse::<f32>())
+        .collect::<Result<_, _>>()
+        .map_err(|_| format!("{name}: cannot read `{v}` as X,Y,Z (metres), e.g. 0.5,1.2,2"))?;
+    if p.len() != 3 || !p.iter().all(|c| c.is_finite()) {
+        return Err(format!(
+            "{name}: need three finite numbers X,Y,Z, got `{v}`"
+        ));
+    }
+    Ok(spume::math::Vec3::new(p[0], p[1], p[2]))
+}
+
+/// Twice the particle spacing (8 particles a cell): the spacing from the volume the particles
+/// occupy, measured on a grid of the current guess (twice refined).
+fn cell_size_of(x: &[spume::math::Vec3], lo: [f32; 3], hi: [f32; 3]) -> f32 {
+    let vol: f32 = (0..3).map(|a| (hi[a] - lo[a]).max(1e-3)).product();
+    let mut s = (vol / x.len().max(1) as f32).cbrt();
+    for _ in 0..2 {
+        let mut occ = std::collections::HashSet::new();
+        for p in x {
+            occ.insert([0, 1, 2].map(|a| ((p[a] - lo[a]) / s).floor() as i64));
+        }
+        s = (occ.len() as f32 * s.powi(3) / x.len().max(1) as f32).cbrt();
+    }
+    2.0 * s
+}
+
+/// `spume foam`: foam on a water cache read frame by frame (host-fed water).
+fn foam(mut args: Args) -> Result<i32, String> {
+    use spume::io::ply::{cache_frames, read_water_ply, WaterPoints};
+    use spume::math::camera::{look_at, Camera};
+    use spume::{SimDesc, WaterInput, WaterSource};
+    let fps: Option<f32> = args.parsed("--fps")?;
+    let scene_path = args.value("--scene")?;
+    let eye = args.value("--eye")?;
+    let target = args.value("--target")?;
+    let fov: Option<f32> = args.parsed("--fov")?;
+    let viewport = args
+        .value("--viewport")?
+        .map(|v| viewport_arg(&v))
+        .transpose()?;
+    let cell: Option<f32> = args.parsed("--cell-size")?;
+    let radius: Option<f32> = args.parsed("--radius")?;
+    let max_frames: Option<u32> = args.parsed("--frames")?;
+    let threads: Option<u32> = args.parsed("--threads")?;
+    let out = args.value("--out")?;
+    let color = args.value("--color")?;
+    let compare = args.flag("--compare");
+    let no_animation = args.flag("--no-animation");
+    let (png, ply) = (args.flag("--png"), args.flag("--ply"));
+    if args.rest.is_empty() {
+        return Err(format!(
+            "foam needs a water cache (a directory or a pattern such as water_####.ply)\n{USAGE}"
+        ));
+    }
+    if let Some(a) = args.rest.iter().find(|a| a.starts_with('-')) {
+        return Err(format!("unknown option `{a}`\n{USAGE}"));
+    }
+    let cache = PathBuf::from(args.rest.remove(0));
+    args.done()?;
+    let fps = fps.ok_or("foam needs --fps F: the frame rate the cache was written at")?;
+    if !(fps.is_finite() && fps > 0.0 && fps <= 10_000.0) {
+        return Err(format!("--fps must be in (0, 10000], got {fps}"));
+    }
+    if let Some(c) = cell {
+        if !(c.is_finite() && c > 0.0) {
+            return Err(format!("--cell-size must be > 0 m, got {c}"));
+        }
+    }
+    let mut files = cache_frames(&cache).map_err(e2s)?;
+    if let Some(n) = max_frames {
+        if n == 0 {
+            return Err("--frames must be at least 1".into());
+        }
+        files.truncate(n as usize);
+    }
+    let first = read_water_ply(&files[0]).map_err(e2s)?;
+    if first.positions.is_empty() {
+        return Err(format!(
+            "{}: no particles in the first frame",
+            files[0].display()
+        ));
+    }
+
+    // The description and camera: from the scene, else from the cache.
+    let (mut desc, scene_cam) = match &scene_path {
+        Some(p) => {
+            let built = Scene::load(p)
+                .and_then(|s| s.build_with(None, threads, compare))
+                .map_err(e2s)?;
+            (built.sim.desc().clone(), built.camera)
+        }
+        None => {
+            let last = if files.len() > 1 {
+                read_water_ply(files.last().expect("non-empty")).map_err(e2s)?
+            } else {
+                WaterPoints {
+                    positions: Vec::new(),
+                    velocities: Vec::new(),
+                    ids: None,
+                }
+            };
+            let (mut lo, mut hi) = ([f32::MAX; 3], [f32::MIN; 3]);
+            for p in first.positions.iter().chain(&last.positions) {
+                for a in 0..3 {
+                    lo[a] = lo[a].min(p[a]);
+                    hi[a] = hi[a].max(p[a]);
+                }
+            }
+            let dx = cell.unwrap_or_else(|| cell_size_of(&first.positions, lo, hi));
+            // Room for the water to move and splash: a quarter of the extent around, half above.
+            let ext = [0, 1, 2].map(|a| (hi[a] - lo[a]).max(4.0 * dx));
+            let mut d = SimDesc {
+                cell_size: dx,
+                ..Default::default()
+            };
+            for a in 0..3 {
+                let up = if a == 1 { 0.5 } else { 0.25 };
+                let down = if a == 1 { 0.0 } else { 0.25 };
+                d.domain_min[a] = lo[a] - down * ext[a] - 2.0 * dx;
+                d.domain_max[a] = hi[a] + up * ext[a] + 2.0 * dx;
+            }
+            if let Some(t) = threads {
+                d.worker_count = t;
+            }
+            (d, None)
+        }
+    };
+    if let (Some(c), Some(_)) = (cell, &scene_path) {
+        desc.cell_size = c;
+    }
+    desc.water_source = WaterSource::Host;
+    desc.max_dt = desc.max_dt.max(1.0 / fps);
+    desc.foam.compare_baseline |= compare;
+    desc.max_water_particles = desc
+        .max_water_particles
+        .max((first.positions.len() as u32).saturating_mul(2));
+    let mut sim = Simulation::new(desc.clone()).map_err(e2s)?;
+    let cam = match (&eye, &target) {
+        (Some(e), Some(t)) => {
+            let vp = viewport
+                .or(scene_cam.map(|c| c.viewport()))
+                .unwrap_or([400, 300]);
+            let desc = look_at(
+                point_arg("--eye", e)?,
+                point_arg("--target", t)?,
+                spume::math::Vec3::y(),
+                fov.unwrap_or(45.0).to_radians(),
+                0.05,
+                1000.0,
+                vp,
+            )
+            .map_err(|e| format!("--eye/--target: {}", e.message))?;
+            Camera::new(desc).map_err(e2s)?
+        }
+        (None, None) => {
+            let c = scene_cam.ok_or(
+                "foam needs a camera: --scene FILE with a [camera] table, or --eye X,Y,Z and --target X,Y,Z",
+            )?;
+            match viewport {
+                Some(vp) => {
+                    with_viewport(&c, vp).map_err(|e| format!("--viewport: {}", e.message))?
+                }
+                None => c,
+            }
+        }
+        _ => return Err("give both --eye and --target (or neither, with --scene)".into()),
+    };
+    sim.set_camera(cam);
+
+    let outputs = Outputs {
+        png: png || !ply,
+        ply: ply || !png,
+        maps: false,
+        water_ply: false,
+    };
+    let mode: ColorMode = match color {
+        Some(c) => c.parse().map_err(e2s)?,
+        None if compare => ColorMode::Comparison,
+        None => ColorMode::Plain,
+    };
+    let name = cache
+        .file_stem()
+        .map(|s| s.to_string_lossy().replace(['#', '%'], ""))
+        .unwrap_or_else(|| "cache".into());
+    let out = PathBuf::from(out.unwrap_or_else(|| format!("out/foam-{name}")));
+    std::fs::create_dir_all(&out).map_err(|e| format!("cannot create {}: {e}", out.display()))?;
+    eprintln!(
+        "foam on {}: {} frames at {fps} fps, {} particles in the first, grid {:?} of {:.4} m, {} workers -> {}",
+        cache.display(),
+        files.len(),
+        first.positions.len(),
+        sim.resolution(),
+        desc.cell_size,
+        sim.worker_count(),
+        out.display()
+    );
+    let frames = Frames {
+        out: &out,
+        count: files.len() as u32,
+        fps,
+        outputs,
+        mode,
+        animation: !no_animation,
+        compare,
+    };
+    let (lo, hi) = (desc.domain_min, sim.domain_max());
+    let radius = radius.unwrap_or(0.0);
+    let mut first = Some(first);
+    let mut warned = false;
+    frame_loop(&mut sim, &frames, |sim, frame| {
+        let path = &files[frame as usize - 1];
+        let w = match first.take() {
+            Some(w) => w,
+            None => read_water_ply(path).map_err(e2s)?,
+        };
+        // Particles that left the domain are dropped (counted once in a warning).
+        let inside: Vec<bool> = w
+            .positions
+            .iter()
+            .map(|p| (0..3).all(|a| p[a] >= lo[a] && p[a] <= hi[a]))
+            .collect();
+        let dropped = inside.iter().filter(|k| !**k).count();
+        if dropped > 0 && !warned {
+            eprintln!(
+                "spume: {}: {dropped} particles outside the domain {lo:?}..{hi:?} are left out (give a scene with a larger [sim] domain)",
+                path.display()
+            );
+            warned = true;
+        }
+        let pick = |v: &[spume::math::Vec3]| -> Vec<[f32; 3]> {
+            v.iter()
+                .zip(&inside)
+                .filter(|(_, k)| **k)
+                .map(|(p, _)| (*p).into())
+                .collect()
+        };
+        let (x, v) = (pick(&w.positions), pick(&w.velocities));
+        let ids: Option<Vec<u64>> = w.ids.as_ref().map(|ids| {
+            ids.iter()
+                .zip(&inside)
+                .filter(|(_, k)| **k)
+                .map(|(i, _)| *i)
+                .collect()
+        });
+        sim.set_water_particles(&WaterInput {
+            positions: &x,
+            velocities: &v,
+            ids: ids.as_deref(),
+            particle_radius: radius,
+            ..Default::default()
+        })
+        .map_err(|e| format!("{}: {}", path.display(), e.message))?;
+        Ok(vec![*sim.step(1.0 / fps).map_err(e2s)?])
+    })
 }

@@ -2,7 +2,8 @@
 
 use super::enums::*;
 use super::status::*;
-use super::{finish, req_mut, with_sim, SpumeSim};
+use super::versioned::{init_versioned, read_versioned, versioned, Versioned};
+use super::{finish, guard, req_mut, with_sim, with_sim_mut, SpumeSim};
 use crate::math::Vec3;
 
 /// Borrowed view of the foam particles. Valid until the next call that mutates the simulation;
@@ -271,6 +272,112 @@ pub unsafe extern "C" fn spume_sim_get_water_buffer(
             },
             generation: s.generation,
         };
+        Ok(())
+    });
+    finish(sim, r)
+}
+
+/// The host's water for the next step (SPUME_WATER_SOURCE_HOST). Fill with
+/// SPUME_WATER_INPUT_INIT, then set count and the arrays (tightly packed, count entries each).
+#[repr(C)]
+#[derive(Clone, Copy)]
+pub struct SpumeWaterInput {
+    /// sizeof(SpumeWaterInput) as the caller compiled it (set by SPUME_WATER_INPUT_INIT).
+    pub struct_size: usize,
+    /// SPUME_ABI_VERSION as the caller compiled it (set by SPUME_WATER_INPUT_INIT).
+    pub abi_version: u32,
+    /// Number of water particles (at most max_water_particles).
+    pub count: usize,
+    /// 3 floats per particle (m), inside the domain.
+    pub positions: *const f32,
+    /// 3 floats per particle (m/s), at the end of the step.
+    pub velocities: *const f32,
+    /// Optional (NULL): stable ids, one per particle (a particle keeps its id from frame to
+    /// frame). Angular momentum L rides with them, and the acceleration is the change of the same
+    /// particle's velocity. NULL: every frame's particles are new (see README, "Foam on your water").
+    pub ids: *const u64,
+    /// Optional (NULL): 3 floats per particle, the non-gravitational force per unit mass over the
+    /// step (m/s^2). NULL: derived from the change of velocity of the same id, minus gravity.
+    pub forces: *const f32,
+    /// Radius of one particle (m); 0 = from cell_size and particles_per_cell (default).
+    pub particle_radius: f32,
+}
+
+pub(super) fn default_water_input() -> SpumeWaterInput {
+    SpumeWaterInput {
+        struct_size: std::mem::size_of::<SpumeWaterInput>(),
+        abi_version: SPUME_ABI_VERSION,
+        count: 0,
+        positions: std::ptr::null(),
+        velocities: std::ptr::null(),
+        ids: std::ptr::null(),
+        forces: std::ptr::null(),
+        particle_radius: 0.0,
+    }
+}
+
+versioned!(SpumeWaterInput, default_water_input();
+    struct_size, abi_version, count, positions, velocities, ids, forces, particle_radius);
+
+/// Fills a SpumeWaterInput with the defaults. Use SPUME_WATER_INPUT_INIT(&input).
+#[no_mangle]
+pub unsafe extern "C" fn spume_water_input_init(
+    input: *mut SpumeWaterInput,
+    abi_version: u32,
+    input_size: usize,
+) -> SpumeStatus {
+    guard(|| init_versioned(input, abi_version, input_size, "water input"))
+}
+
+/// Hands the host's water particles to a SPUME_WATER_SOURCE_HOST simulation (copied in); the next
+/// spume_sim_step finds and moves foam on them. Rejected, with nothing changed: on a simulated-water
+/// sim; a NaN or out-of-domain particle (the message gives the index of the first); a repeated id;
+/// count above max_water_particles (SPUME_ERR_CAPACITY_EXCEEDED).
+#[no_mangle]
+pub unsafe extern "C" fn spume_sim_set_water_particles(
+    sim: *mut SpumeSim,
+    input: *const SpumeWaterInput,
+) -> SpumeStatus {
+    let r = with_sim_mut(sim, |s| {
+        let c = read_versioned(input, "input")?;
+        if c.abi_version != SPUME_ABI_VERSION {
+            return Err(fail(
+                SPUME_ERR_ABI_MISMATCH,
+                format!(
+                    "input.abi_version is {}, the library's is {SPUME_ABI_VERSION}: initialise it with SPUME_WATER_INPUT_INIT",
+                    c.abi_version
+                ),
+            ));
+        }
+        let n = c.count;
+        if n > u32::MAX as usize {
+            return Err(fail(
+                SPUME_ERR_CAPACITY_EXCEEDED,
+                format!("count {n} is above max_water_particles"),
+            ));
+        }
+        if n > 0 && (c.positions.is_null() || c.velocities.is_null()) {
+            return Err(fail(
+                SPUME_ERR_NULL_ARGUMENT,
+                "input.positions and input.velocities must not be NULL when count > 0",
+            ));
+        }
+        // SAFETY: the caller gives count entries in each non-NULL array (3 floats for vectors).
+        let v3 = |p: *const f32| unsafe {
+            (!p.is_null() && n > 0).then(|| std::slice::from_raw_parts(p as *const [f32; 3], n))
+        };
+        // SAFETY: as above.
+        let ids =
+            unsafe { (!c.ids.is_null() && n > 0).then(|| std::slice::from_raw_parts(c.ids, n)) };
+        let w = crate::WaterInput {
+            positions: v3(c.positions).unwrap_or(&[]),
+            velocities: v3(c.velocities).unwrap_or(&[]),
+            ids: ids.or((!c.ids.is_null()).then_some(&[][..])),
+            forces: v3(c.forces),
+            particle_radius: c.particle_radius,
+        };
+        s.sim.set_water_particles(&w)?;
+        s.generation += 1;
         Ok(())
     });
     finish(sim, r)

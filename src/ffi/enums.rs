@@ -19,6 +19,12 @@ pub const SPUME_TRANSFER_FLIP_PIC: u32 = 0;
 /// Velocity transfer: APIC.
 pub const SPUME_TRANSFER_APIC: u32 = 1;
 
+/// Water source: spume's own FLIP (default).
+pub const SPUME_WATER_SOURCE_SIMULATED: u32 = 0;
+/// Water source: the host's particles, handed over with spume_sim_set_water_particles before
+/// each step; no FLIP runs and the scene calls are refused.
+pub const SPUME_WATER_SOURCE_HOST: u32 = 1;
+
 /// Emitter shape: box with half_extents.
 pub const SPUME_EMITTER_SHAPE_BOX: u32 = 0;
 /// Emitter shape: sphere with radius.

@@ -105,6 +105,10 @@ pub struct SpumeSimDesc {
     /// 1 = measure the foam after every step (clumping, slip, spread, symmetry: the
     /// SpumeStats fields from metrics_valid on), 0 = off (default). Changes no particle.
     pub metrics: u32,
+    /// SPUME_WATER_SOURCE_SIMULATED (default: spume's FLIP) or SPUME_WATER_SOURCE_HOST (your
+    /// particles, spume_sim_set_water_particles; the domain and cell_size still give the grid the
+    /// foam stages use for the velocity field and the neighbour search).
+    pub water_source: u32,
 }
 
 /// A simulation handle (opaque). One thread at a time; separate handles are independent.
@@ -164,6 +168,7 @@ pub(super) fn default_sim_desc() -> SpumeSimDesc {
         angular_velocity_limit: d.foam.velocity_limit,
         compare_baseline: d.foam.compare_baseline as u32,
         metrics: d.foam.metrics as u32,
+        water_source: SPUME_WATER_SOURCE_SIMULATED,
     }
 }
 
@@ -197,7 +202,16 @@ fn sim_desc_from_c(c: &SpumeSimDesc) -> Call<SimDesc> {
         max_pressure_iterations: c.max_pressure_iterations,
         reseed: bool01(c.reseed, "reseed")?,
         particle_separation: c.particle_separation,
-        water_source: crate::desc::WaterSource::Simulated,
+        water_source: match c.water_source {
+            SPUME_WATER_SOURCE_SIMULATED => crate::desc::WaterSource::Simulated,
+            SPUME_WATER_SOURCE_HOST => crate::desc::WaterSource::Host,
+            v => {
+                return Err(fail(
+                    SPUME_ERR_INVALID_ARGUMENT,
+                    format!("water_source {v} is not a SPUME_WATER_SOURCE_* value"),
+                ))
+            }
+        },
         foam: FoamParams {
             max_foam_particles: c.max_foam_particles,
             angular_momentum: bool01(c.angular_momentum, "angular_momentum")?,
@@ -232,7 +246,7 @@ versioned!(SpumeSimDesc, default_sim_desc();
     particle_separation, angular_momentum, alpha, beta, gamma, inertia_k, projective_spacing,
     log_callback, log_user_data, curvature_iterations, spawn_rate, weber_min, weber_max,
     foam_lifetime, momentum_gain, max_screen_density, spray_drag, bubble_buoyancy, bubble_drag,
-    cohesion, angular_support, angular_velocity_limit, compare_baseline, metrics);
+    cohesion, angular_support, angular_velocity_limit, compare_baseline, metrics, water_source);
 
 /// Fills desc with the defaults. Use SPUME_SIM_DESC_INIT(&desc).
 #[no_mangle]

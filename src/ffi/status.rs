@@ -30,7 +30,7 @@ pub const SPUME_ERR_PANICKED: SpumeStatus = 8;
 pub const SPUME_ERR_POISONED: SpumeStatus = 9;
 
 /// Version of the ABI this header describes; spume_abi_version() returns the library's.
-pub const SPUME_ABI_VERSION: u32 = 1;
+pub const SPUME_ABI_VERSION: u32 = 2;
 
 /// Log callback: called on the calling thread, inside the call that logs; `message` is valid only
 /// during the callback.

@@ -23,9 +23,10 @@ pub struct WaterInput<'a> {
     /// Stable ids (a particle keeps its id from frame to frame): L rides with them and v(t) is
     /// the same particle's last velocity. None: each frame's particles are new (see README).
     pub ids: Option<&'a [u64]>,
-    /// Non-gravitational accelerations over the step (m/s^2). None: from the change of velocity
-    /// of the same id (or, without ids, of the last frame's velocity field), minus gravity.
-    pub accelerations: Option<&'a [[f32; 3]]>,
+    /// Non-gravitational forces per unit mass over the step, i.e. accelerations (m/s^2). None:
+    /// from the change of velocity of the same id (or, without ids, of the last frame's velocity
+    /// field), minus gravity.
+    pub forces: Option<&'a [[f32; 3]]>,
     /// Radius of one particle (m); 0 = from the cell size and `particles_per_cell`.
     pub particle_radius: f32,
 }
@@ -97,7 +98,7 @@ impl Flip {
         let lens = [
             ("velocities", input.velocities.len()),
             ("ids", input.ids.map_or(n, |s| s.len())),
-            ("accelerations", input.accelerations.map_or(n, |s| s.len())),
+            ("forces", input.forces.map_or(n, |s| s.len())),
         ];
         for (what, len) in lens {
             if len != n {
@@ -143,10 +144,10 @@ impl Flip {
                 return Err(bad(i, "velocity", v, "is not finite"));
             }
         }
-        if let Some(acc) = input.accelerations {
+        if let Some(acc) = input.forces {
             for (i, a) in acc.iter().enumerate() {
                 if !a.iter().all(|c| c.is_finite()) {
-                    return Err(bad(i, "acceleration", a, "is not finite"));
+                    return Err(bad(i, "force", a, "is not finite"));
                 }
             }
         }
@@ -177,7 +178,7 @@ impl Flip {
         let pending = Pending {
             x: v3(input.positions),
             v: v3(input.velocities),
-            acc: input.accelerations.map(v3),
+            acc: input.forces.map(v3),
             host_ids: input.ids.map(|s| s.to_vec()),
             prev,
             radius: r,
