@@ -877,6 +877,12 @@ fn foam(mut args: Args) -> Result<i32, String> {
             return Err(format!("--cell-size must be > 0 m, got {c}"));
         }
     }
+    if scene_path.is_none() && (eye.is_none() || target.is_none()) {
+        return Err(
+            "foam needs a camera: --scene FILE with a [camera] table, or --eye X,Y,Z and --target X,Y,Z"
+                .into(),
+        );
+    }
     let mut files = cache_frames(&cache).map_err(e2s)?;
     if let Some(n) = max_frames {
         if n == 0 {
