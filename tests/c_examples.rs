@@ -108,3 +108,8 @@ fn error_handling() {
 fn moving_solids() {
     run_example("moving_solids");
 }
+
+#[test]
+fn host_water() {
+    run_example("host_water");
+}

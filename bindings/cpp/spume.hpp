@@ -122,6 +122,15 @@ public:
     SimDesc& max_substeps(std::uint32_t n) noexcept { raw.max_substeps = n; return *this; }
     /// Sets the velocity transfer (SPUME_TRANSFER_*).
     SimDesc& transfer(std::uint32_t t) noexcept { raw.transfer = t; return *this; }
+    /// Sets where the water comes from: SPUME_WATER_SOURCE_SIMULATED (spume's FLIP, the default)
+    /// or SPUME_WATER_SOURCE_HOST (yours, handed over with Simulation::set_water_particles before
+    /// each step; the scene calls are then refused).
+    SimDesc& water_source(std::uint32_t source) noexcept {
+        raw.water_source = source;
+        return *this;
+    }
+    /// The host's water: water_source(SPUME_WATER_SOURCE_HOST).
+    SimDesc& host_water() noexcept { return water_source(SPUME_WATER_SOURCE_HOST); }
 
 private:
     static void copy3(float* dst, const Vec3& v) noexcept {
@@ -342,6 +351,35 @@ struct ScreenMap {
     }
 };
 
+/// The host's water for one step: SpumeWaterInput filled with SPUME_WATER_INPUT_INIT. The arrays
+/// are borrowed (count entries each, 3 floats per vector); Simulation::set_water_particles copies
+/// them in, so they may change or go away once it returns.
+class WaterInput {
+public:
+    /// The defaults: no particles, no ids, no forces, particle_radius 0 (from cell_size).
+    WaterInput() : raw{} { detail::check(SPUME_WATER_INPUT_INIT(&raw), nullptr); }
+    /// The C struct itself.
+    SpumeWaterInput raw;
+    /// Direct field access.
+    SpumeWaterInput* operator->() noexcept { return &raw; }
+    /// Direct read-only field access.
+    const SpumeWaterInput* operator->() const noexcept { return &raw; }
+    /// Sets count particles: positions (m) and velocities (m/s), 3 floats each.
+    WaterInput& particles(std::size_t count, const float* positions,
+                          const float* velocities) noexcept {
+        raw.count = count;
+        raw.positions = positions;
+        raw.velocities = velocities;
+        return *this;
+    }
+    /// Sets stable ids, count of them (nullptr: none; every frame's particles are new).
+    WaterInput& ids(const std::uint64_t* ids) noexcept { raw.ids = ids; return *this; }
+    /// Sets non-gravitational accelerations (m/s^2), 3 floats each (nullptr: from the velocities).
+    WaterInput& forces(const float* forces) noexcept { raw.forces = forces; return *this; }
+    /// Sets the particle radius (m); 0 = from cell_size and particles_per_cell.
+    WaterInput& particle_radius(float r) noexcept { raw.particle_radius = r; return *this; }
+};
+
 /// Log callback of a Simulation: level (SPUME_LOG_*) and message (valid during the call only).
 using LogFn = std::function<void(std::uint32_t level, const char* message)>;
 
@@ -468,6 +506,45 @@ public:
 
     /// Sets gravity (m/s^2).
     void set_gravity(const Vec3& g) { check(spume_sim_set_gravity(sim_, g.data())); }
+
+    /// Hands the host's water for the next step to a host-water simulation (SimDesc::host_water);
+    /// the data is copied in. Throws spume::Error, with nothing changed, for a NaN or out-of-domain
+    /// particle (the message names its index), a repeated id, more than max_water_particles
+    /// (SPUME_ERR_CAPACITY_EXCEEDED), or a simulation with its own water.
+    void set_water_particles(const WaterInput& input) {
+        check(spume_sim_set_water_particles(sim_, &input.raw));
+    }
+    /// The same from count particles: positions and velocities (3 floats each), optional ids
+    /// (count of them; stable from frame to frame) and forces (3 floats each, m/s^2), and the
+    /// particle radius (0 = from cell_size).
+    void set_water_particles(std::size_t count, const float* positions, const float* velocities,
+                             const std::uint64_t* ids = nullptr, const float* forces = nullptr,
+                             float particle_radius = 0.0f) {
+        WaterInput in;
+        in.particles(count, positions, velocities).ids(ids).forces(forces).particle_radius(
+            particle_radius);
+        set_water_particles(in);
+    }
+    /// The same from vectors: ids and forces empty = not given; otherwise each has one entry per
+    /// position (else spume::Error SPUME_ERR_INVALID_ARGUMENT before the library is called).
+    void set_water_particles(const std::vector<Vec3>& positions,
+                             const std::vector<Vec3>& velocities,
+                             const std::vector<std::uint64_t>& ids = {},
+                             const std::vector<Vec3>& forces = {}, float particle_radius = 0.0f) {
+        const std::size_t n = positions.size();
+        const auto mismatch = [n](const char* what, std::size_t got) {
+            throw Error(SPUME_ERR_INVALID_ARGUMENT,
+                        std::to_string(got) + " " + what + " for " + std::to_string(n) +
+                            " positions: give one per particle; nothing was changed");
+        };
+        if (velocities.size() != n) mismatch("velocities", velocities.size());
+        if (!ids.empty() && ids.size() != n) mismatch("ids", ids.size());
+        if (!forces.empty() && forces.size() != n) mismatch("forces", forces.size());
+        set_water_particles(n, n ? positions.front().data() : nullptr,
+                            n ? velocities.front().data() : nullptr,
+                            ids.empty() ? nullptr : ids.data(),
+                            forces.empty() ? nullptr : forces.front().data(), particle_radius);
+    }
     /// Sets the camera the foam is found from (spume_sim_set_projection_matrix; copied).
     void set_camera(const Camera& camera) {
         check(spume_sim_set_projection_matrix(sim_, &camera.raw));

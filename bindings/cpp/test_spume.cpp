@@ -49,6 +49,149 @@ std::string vec_str(const spume::Vec3& v) {
            ")";
 }
 
+// Host-fed water: a lattice moved by an analytic wave (Eq. 17), handed over every step.
+struct Lattice {
+    static constexpr int nx = 24, ny = 5, nz = 12;  // 1440 particles, about 2 per 1/24 m cell
+    static constexpr float l = 0.5f, h = 0.1f, w = 0.25f;
+    std::vector<spume::Vec3> x, v;
+    std::vector<std::uint64_t> ids;
+    Lattice() : x(nx * ny * nz), v(nx * ny * nz), ids(nx * ny * nz) {
+        for (std::size_t i = 0; i < ids.size(); ++i) ids[i] = 5000 + 3 * i;  // any unique ids
+    }
+    // The wave at time t; amplitude 0 and drift 0 is still water.
+    void at(float t, float drift = 0.5f, float amplitude = 0.035f) {
+        const float tau = 6.2831853f, k = tau / 0.25f, om = tau * 1.5f;
+        std::size_t i = 0;
+        for (int iz = 0; iz < nz; ++iz)
+            for (int iy = 0; iy < ny; ++iy)
+                for (int ix = 0; ix < nx; ++ix, ++i) {
+                    const float x0 = (ix + 0.5f) / nx * l, s = (iy + 0.5f) / ny,
+                                z0 = (iz + 0.5f) / nz * w;
+                    const float px = std::fmod(x0 + drift * t, l);
+                    const float ph = k * px + std::sin(tau * z0 / w);
+                    const float eta = amplitude * std::sin(ph) * std::cos(om * t);
+                    const float deta = amplitude * (k * drift * std::cos(ph) * std::cos(om * t) -
+                                                    om * std::sin(ph) * std::sin(om * t));
+                    x[i] = {px, s * (h + eta), z0};
+                    v[i] = {drift, s * deta, 0.0f};
+                }
+    }
+};
+
+void host_water() {
+    std::printf("host water:\n");
+    spume::SimDesc desc;
+    expect(desc->water_source == SPUME_WATER_SOURCE_SIMULATED, "spume's own water by default");
+    desc.domain({0, 0, 0}, {Lattice::l, 2 * Lattice::h, Lattice::w})
+        .cell_size(1.0f / 24.0f)
+        .worker_count(2)
+        .max_water_particles(Lattice::nx * Lattice::ny * Lattice::nz)
+        .host_water();
+    expect(desc->water_source == SPUME_WATER_SOURCE_HOST, "host_water() sets water_source");
+    spume::Simulation sim(desc);
+    sim.set_camera(spume::Camera::look_at({0.25f, 0.35f, 0.75f}, {0.25f, 0.05f, 0.125f},
+                                          {0, 1, 0}, 1.0f, 0.05f, 10.0f, 320, 240));
+    Lattice lat;
+    const std::size_t n = lat.x.size();
+
+    expect_error(SPUME_ERR_INVALID_ARGUMENT, "step before any water",
+                 [&] { sim.step(1.0f / 60.0f); });
+    expect(sim.last_error().find("no water yet") != std::string::npos,
+           "the message says there is no water yet: " + sim.last_error());
+    expect_error(SPUME_ERR_INVALID_ARGUMENT, "add_fluid_box on host water",
+                 [&] { sim.add_fluid_box({0, 0, 0}, {0.1f, 0.1f, 0.1f}); });
+    expect_error(SPUME_ERR_INVALID_ARGUMENT, "add_solid_sphere on host water",
+                 [&] { sim.add_solid_sphere({0.1f, 0.1f, 0.1f}, 0.05f); });
+
+    std::size_t foam = 0;
+    for (int step = 1; step <= 30; ++step) {
+        lat.at(step / 60.0f);
+        if (step % 2) {
+            sim.set_water_particles(lat.x, lat.v, lat.ids);  // vectors
+        } else {
+            sim.set_water_particles(n, lat.x[0].data(), lat.v[0].data(), lat.ids.data());
+        }
+        sim.step(1.0f / 60.0f);
+        expect(sim.water().count() == n, "the water is the host's particles");
+        foam = sim.foam().count();
+    }
+    std::printf("  30 steps on the wave: %zu foam particles\n", foam);
+    expect(foam > 0, "foam appears on the host's wave");
+
+    // Bad frames: refused, the last good water stays (the next step holds it still).
+    const spume::WaterView before = sim.water();
+    const std::uint64_t gen = before.generation();
+    const std::vector<float> kept(before.positions(), before.positions() + 3 * n);
+    std::vector<spume::Vec3> bad(lat.x.begin(), lat.x.begin() + n / 2);
+    std::vector<spume::Vec3> bad_v(lat.v.begin(), lat.v.begin() + n / 2);
+    std::vector<std::uint64_t> bad_ids(lat.ids.begin(), lat.ids.begin() + n / 2);
+    bad[9][0] = std::nanf("");
+    try {
+        sim.set_water_particles(bad, bad_v, bad_ids);
+        expect(false, "a NaN position is refused");
+    } catch (const spume::Error& e) {
+        expect(e.status() == SPUME_ERR_INVALID_ARGUMENT, "NaN: SPUME_ERR_INVALID_ARGUMENT");
+        expect(e.message().find("water particle 9") != std::string::npos,
+               "the message names particle 9: " + e.message());
+        std::printf("  ok, NaN refused: %s\n", e.message().c_str());
+    }
+    bad[9] = lat.x[9];
+    bad[4][1] = 5.0f;  // above the domain
+    expect_error(SPUME_ERR_INVALID_ARGUMENT, "position outside the domain",
+                 [&] { sim.set_water_particles(bad, bad_v, bad_ids); });
+    bad[4] = lat.x[4];
+    bad_ids[6] = bad_ids[2];
+    expect_error(SPUME_ERR_INVALID_ARGUMENT, "repeated id",
+                 [&] { sim.set_water_particles(bad, bad_v, bad_ids); });
+    expect_error(SPUME_ERR_INVALID_ARGUMENT, "fewer velocities than positions (wrapper check)",
+                 [&] { sim.set_water_particles(lat.x, bad_v); });
+    expect_error(SPUME_ERR_INVALID_ARGUMENT, "negative particle radius", [&] {
+        sim.set_water_particles(lat.x, lat.v, {}, {}, -1.0f);
+    });
+    {
+        std::vector<spume::Vec3> more = lat.x, more_v = lat.v;
+        more.push_back({0.1f, 0.05f, 0.1f});
+        more_v.push_back({0, 0, 0});
+        expect_error(SPUME_ERR_CAPACITY_EXCEEDED, "one particle over max_water_particles",
+                     [&] { sim.set_water_particles(more, more_v); });
+    }
+    const spume::WaterView same = sim.water();
+    expect(same.generation() == gen, "refused frames leave the generation alone");
+    sim.step(1.0f / 60.0f);
+    const spume::WaterView after = sim.water();
+    expect(after.count() == n, "after refused frames the step holds the last good water's count");
+    expect(std::vector<float>(after.positions(), after.positions() + 3 * after.count()) == kept,
+           "and its positions");
+
+    // Forces given (here: none beyond gravity) and a radius given are accepted.
+    lat.at(31 / 60.0f);
+    const std::vector<spume::Vec3> no_force(n, spume::Vec3{0, 0, 0});
+    sim.set_water_particles(lat.x, lat.v, lat.ids, no_force, 0.01f);
+    sim.step(1.0f / 60.0f);
+
+    // Still water makes no foam: the control.
+    spume::Simulation still(desc);
+    still.set_camera(spume::Camera::look_at({0.25f, 0.35f, 0.75f}, {0.25f, 0.05f, 0.125f},
+                                            {0, 1, 0}, 1.0f, 0.05f, 10.0f, 320, 240));
+    std::size_t still_foam = 0;
+    for (int step = 1; step <= 10; ++step) {
+        lat.at(step / 60.0f, 0.0f, 0.0f);
+        still.set_water_particles(lat.x, lat.v, lat.ids);
+        still.step(1.0f / 60.0f);
+        still_foam += still.foam().count();
+    }
+    expect(still_foam == 0, "still water makes no foam, got " + std::to_string(still_foam));
+
+    // A simulation with its own water refuses the host's particles.
+    spume::SimDesc own_desc;
+    own_desc.domain({0, 0, 0}, {0.5f, 0.25f, 0.25f}).cell_size(1.0f / 8.0f).worker_count(1);
+    spume::Simulation own(own_desc);
+    expect_error(SPUME_ERR_INVALID_ARGUMENT, "set_water_particles on simulated water",
+                 [&] { own.set_water_particles(lat.x, lat.v, lat.ids); });
+    expect(own.last_error().find("runs its own water") != std::string::npos,
+           "the message says it runs its own water");
+}
+
 void run() {
     static_assert(!std::is_copy_constructible<spume::Simulation>::value, "move-only");
     static_assert(std::is_nothrow_move_constructible<spume::Simulation>::value, "movable");
@@ -240,6 +383,8 @@ void run() {
                  [&] { other.screen_map(SPUME_SCREEN_MAP_DEPTH); });
     other = std::move(moved);
     expect(other.stats().step == 22, "move assignment");
+
+    host_water();
 
     // Scene files: the preset copies in scenes/ load; a missing file throws with its name.
     const char* root = std::getenv("SPUME_SOURCE_DIR");

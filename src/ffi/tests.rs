@@ -134,9 +134,21 @@ fn versioned_structs_are_checked() {
     let init = |d: &mut std::mem::MaybeUninit<SpumeSimDesc>, v, n| unsafe {
         spume_sim_desc_init(d.as_mut_ptr(), v, n)
     };
-    assert_eq!(init(&mut d, 2, size), SPUME_ERR_ABI_MISMATCH);
-    assert_eq!(init(&mut d, 1, 4), SPUME_ERR_ABI_MISMATCH);
-    assert_eq!(init(&mut d, 1, size), SPUME_OK);
+    assert_eq!(
+        SPUME_ABI_VERSION, 2,
+        "host-fed water (water_source) made ABI 2"
+    );
+    // A newer header, an older one (ABI 1: no water_source), a struct too small, then ours.
+    assert_eq!(
+        init(&mut d, SPUME_ABI_VERSION + 1, size),
+        SPUME_ERR_ABI_MISMATCH
+    );
+    assert_eq!(
+        init(&mut d, SPUME_ABI_VERSION - 1, size),
+        SPUME_ERR_ABI_MISMATCH
+    );
+    assert_eq!(init(&mut d, SPUME_ABI_VERSION, 4), SPUME_ERR_ABI_MISMATCH);
+    assert_eq!(init(&mut d, SPUME_ABI_VERSION, size), SPUME_OK);
     let mut desc = unsafe { d.assume_init() };
     assert_eq!(desc.max_substeps, 8);
     // A larger struct from a newer header is read up to our size.

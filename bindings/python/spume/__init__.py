@@ -5,6 +5,9 @@
 # read-only numpy arrays that VIEW the library's memory (zero-copy; valid until the next call that
 # changes the simulation; pass copy=True for owned copies) and copy_foam() gives a structured array
 # (a copy); without numpy (or with SPUME_NO_NUMPY=1 in the environment) they give lists of tuples.
+# Host-fed water (Simulation(water_source="host"), set_water_particles) takes numpy arrays without
+# copying them when they are already float32 (N, 3) (uint64 (N,) for ids) and C-contiguous, and
+# lists of (x, y, z) triples with or without numpy.
 
 import collections
 import ctypes
@@ -36,7 +39,7 @@ HAVE_NUMPY = _np is not None
 # ---------------------------------------------------------------------------------------------
 # Constants (the header's SPUME_* defines, without the prefix)
 
-ABI_VERSION = 1
+ABI_VERSION = 2
 MATRIX_LAYOUT_DEFAULT = 0
 MATRIX_LAYOUT_TRANSPOSED = 1
 CLIP_DEPTH_NEG_ONE_TO_ONE = 0
@@ -45,6 +48,8 @@ CLIP_DEPTH_ONE_TO_ZERO = 2
 CAMERA_NDC_Y_DOWN = 1
 TRANSFER_FLIP_PIC = 0
 TRANSFER_APIC = 1
+WATER_SOURCE_SIMULATED = 0
+WATER_SOURCE_HOST = 1
 EMITTER_SHAPE_BOX = 0
 EMITTER_SHAPE_SPHERE = 1
 EMITTER_SHAPE_CYLINDER = 2
@@ -121,7 +126,7 @@ class SimDesc(_Struct):
         ("momentum_gain", _flt), ("max_screen_density", _u32), ("spray_drag", _flt),
         ("bubble_buoyancy", _flt), ("bubble_drag", _flt), ("cohesion", _flt),
         ("angular_support", _flt), ("angular_velocity_limit", _flt), ("compare_baseline", _u32),
-        ("metrics", _u32),
+        ("metrics", _u32), ("water_source", _u32),
     ]
 
 
@@ -176,6 +181,14 @@ class WaterBuffer(_Struct):
     ]
 
 
+class WaterInput(_Struct):
+    """SpumeWaterInput: the host's water for the next step (pointers, copied in by the call)."""
+    _fields_ = [
+        ("struct_size", _sz), ("abi_version", _u32), ("count", _sz), ("positions", _pf),
+        ("velocities", _pf), ("ids", _pu64), ("forces", _pf), ("particle_radius", _flt),
+    ]
+
+
 class Stats(_Struct):
     """SpumeStats: what the last step did."""
     _fields_ = [
@@ -209,7 +222,8 @@ STRUCTS = {
     "SpumeSimDesc": SimDesc, "SpumeEmitterDesc": EmitterDesc,
     "SpumeForceFieldDesc": ForceFieldDesc, "SpumeCameraDesc": CameraDesc,
     "SpumeFoamBuffer": FoamBuffer, "SpumeFoamParticle": FoamParticle,
-    "SpumeWaterBuffer": WaterBuffer, "SpumeStats": Stats, "SpumeScreenMap": ScreenMap,
+    "SpumeWaterBuffer": WaterBuffer, "SpumeWaterInput": WaterInput, "SpumeStats": Stats,
+    "SpumeScreenMap": ScreenMap,
 }
 """C struct name -> its ctypes mirror."""
 
@@ -231,7 +245,7 @@ _HEADER_DECLS = {
         float foam_lifetime; float momentum_gain; uint32_t max_screen_density;
         float spray_drag; float bubble_buoyancy; float bubble_drag; float cohesion;
         float angular_support; float angular_velocity_limit; uint32_t compare_baseline;
-        uint32_t metrics;""",
+        uint32_t metrics; uint32_t water_source;""",
     "SpumeEmitterDesc": """size_t struct_size; uint32_t shape; float half_extents[3];
         float radius; float half_height; float transform[16]; uint32_t matrix_layout;
         float velocity[3]; float rate; uint32_t enabled;""",
@@ -248,6 +262,9 @@ _HEADER_DECLS = {
         uint32_t kind; float angular_speed; uint32_t reserved; uint64_t id;""",
     "SpumeWaterBuffer": """size_t count; const float *positions; const float *velocities;
         const float *angular_velocities; const uint64_t *ids; uint64_t generation;""",
+    "SpumeWaterInput": """size_t struct_size; uint32_t abi_version; size_t count;
+        const float *positions; const float *velocities; const uint64_t *ids;
+        const float *forces; float particle_radius;""",
     "SpumeStats": """size_t struct_size; uint64_t step; double time; uint32_t water_count;
         uint32_t foam_count; uint32_t foam_spawned; uint32_t foam_dissolved; uint32_t substeps;
         float cfl; uint32_t cfl_limited; uint32_t pressure_iterations; double pressure_residual;
@@ -414,6 +431,8 @@ _copy_foam = _fn("spume_sim_copy_foam", _u32, _sim_p, _P(FoamParticle), _sz, _P(
 _get_screen_map = _fn("spume_sim_get_screen_map", _u32, _sim_p, _u32, _pf, _sz, _P(ScreenMap))
 _get_water_buffer = _fn("spume_sim_get_water_buffer", _u32, _sim_p, _P(WaterBuffer))
 _get_stats = _fn("spume_sim_get_stats", _u32, _sim_p, _P(Stats))
+_water_input_init = _fn("spume_water_input_init", _u32, _P(WaterInput), _u32, _sz)
+_set_water_particles = _fn("spume_sim_set_water_particles", _u32, _sim_p, _P(WaterInput))
 
 if _abi_version() != ABI_VERSION:
     raise ImportError("spume: %s has ABI version %d, these bindings are for %d"
@@ -474,6 +493,7 @@ _NAMED = {
               "cylinder": EMITTER_SHAPE_CYLINDER},
     "kind": {"vortex": FORCE_FIELD_VORTEX, "attractor": FORCE_FIELD_ATTRACTOR},
     "transfer": {"flip_pic": TRANSFER_FLIP_PIC, "apic": TRANSFER_APIC},
+    "water_source": {"simulated": WATER_SOURCE_SIMULATED, "host": WATER_SOURCE_HOST},
 }
 
 
@@ -564,6 +584,69 @@ def _fill(struct, fields, what, forbidden=("struct_size", "abi_version")):
 
 def _tuple3(a):
     return (a[0], a[1], a[2])
+
+
+def _host_array(a, width, what):
+    """(owner, pointer, count): one array of the host's water for spume_sim_set_water_particles.
+
+    width 3: N triples as (N, 3) float32 (positions, velocities, forces); width 1: N ids as (N,)
+    uint64. A numpy array that already is that dtype, C-contiguous and aligned is passed as it is:
+    the pointer is its own memory, nothing is copied. Another numpy array is converted once with
+    np.ascontiguousarray. Anything else is a sequence (of triples, for width 3), copied into a
+    ctypes array. `owner` holds the memory: keep it until the call returns (the library copies the
+    data in during the call and keeps no pointer).
+    """
+    ctype, npdtype = (ctypes.c_float, "float32") if width == 3 else (ctypes.c_uint64, "uint64")
+    if _np is not None and isinstance(a, _np.ndarray):
+        if width == 3 and (a.ndim != 2 or a.shape[1] != 3):
+            raise ValueError("%s must be an (N, 3) array, got shape %s" % (what, a.shape))
+        if width == 1 and a.ndim != 1:
+            raise ValueError("%s must be an (N,) array, got shape %s" % (what, a.shape))
+        if width == 3 and a.dtype.kind not in "fiu":
+            raise TypeError("%s must hold numbers, got dtype %s" % (what, a.dtype))
+        if width == 1:
+            if a.dtype.kind not in "iu":
+                raise TypeError("%s must hold integers, got dtype %s" % (what, a.dtype))
+            if a.dtype.kind == "i" and a.size and int(a.min()) < 0:
+                raise ValueError("%s must be >= 0, got %d" % (what, int(a.min())))
+        if not (a.dtype == _np.dtype(npdtype) and a.flags.c_contiguous and a.flags.aligned):
+            a = _np.ascontiguousarray(a, dtype=npdtype)
+            if not a.flags.aligned:  # pragma: no cover - a view of an odd buffer
+                a = a.copy()
+        return a, a.ctypes.data_as(ctypes.POINTER(ctype)), int(a.shape[0])
+    if isinstance(a, (str, bytes)):
+        raise TypeError("%s must be a sequence, got %r" % (what, a))
+    try:
+        items = list(a)
+    except TypeError:
+        raise TypeError("%s must be a sequence%s, got %r"
+                        % (what, " of (x, y, z) triples" if width == 3 else "", a)) from None
+    if width == 3:
+        flat = []
+        for i, p in enumerate(items):
+            if isinstance(p, (str, bytes)):
+                raise TypeError("%s[%d] must be a triple (x, y, z) of numbers, got %r"
+                                % (what, i, p))
+            try:
+                x, y, z = p
+            except (TypeError, ValueError):
+                raise ValueError("%s[%d] must be a triple (x, y, z), got %r"
+                                 % (what, i, p)) from None
+            flat += (x, y, z)
+        try:
+            arr = (ctypes.c_float * len(flat))(*flat)
+        except TypeError:
+            bad = next(v for v in flat if isinstance(v, (str, bytes)) or
+                       not isinstance(v, numbers.Real))
+            raise TypeError("%s must hold numbers, got %r" % (what, bad)) from None
+        return arr, ctypes.cast(arr, ctypes.POINTER(ctype)), len(items)
+    for i, v in enumerate(items):
+        if isinstance(v, bool) or not isinstance(v, numbers.Integral):
+            raise TypeError("%s[%d] must be an integer, got %r" % (what, i, v))
+        if not 0 <= v < (1 << 64):
+            raise ValueError("%s[%d] must be in [0, 2^64), got %d" % (what, i, v))
+    arr = (ctypes.c_uint64 * len(items))(*items)
+    return arr, ctypes.cast(arr, ctypes.POINTER(ctype)), len(items)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -988,6 +1071,44 @@ class Simulation:
     def set_gravity(self, gravity):
         """Sets gravity (m/s^2)."""
         self._mut(_set_gravity, _vec3(gravity, "gravity"))
+
+    def set_water_particles(self, positions, velocities, ids=None, forces=None,
+                            particle_radius=0.0):
+        """Hands the host's water for the next step to a water_source="host" simulation.
+
+        positions and velocities (m, m/s): N triples each, as (N, 3) arrays or sequences of
+        (x, y, z); ids (optional): N stable uint64 ids, the same particle keeping its id from frame
+        to frame (angular momentum rides with them); forces (optional): N non-gravitational
+        accelerations (m/s^2), else derived from the change of each id's velocity;
+        particle_radius: 0 = from cell_size. numpy float32 (uint64 for ids) C-contiguous arrays
+        are passed without a copy; other arrays are converted once. The library copies the data
+        during the call, so the arrays may be reused at once. ValueError for mismatched lengths
+        or shapes (before the library is called); SpumeError (nothing changed) for a NaN or
+        out-of-domain particle (the message names its index), a repeated id, more than
+        max_water_particles (ERR_CAPACITY_EXCEEDED), or a simulation with its own water.
+        """
+        pos = _host_array(positions, 3, "positions")
+        vel = _host_array(velocities, 3, "velocities")
+        idv = None if ids is None else _host_array(ids, 1, "ids")
+        frc = None if forces is None else _host_array(forces, 3, "forces")
+        n = pos[2]
+        for name, arr in (("velocities", vel), ("ids", idv), ("forces", frc)):
+            if arr is not None and arr[2] != n:
+                raise ValueError("%d %s for %d positions: give one per particle"
+                                 % (arr[2], name, n))
+        inp = WaterInput()
+        _check(_water_input_init(ctypes.byref(inp), ABI_VERSION, ctypes.sizeof(WaterInput)))
+        inp.count = n
+        inp.positions = pos[1]
+        inp.velocities = vel[1]
+        if idv is not None:
+            inp.ids = idv[1]
+        if frc is not None:
+            inp.forces = frc[1]
+        inp.particle_radius = _real(particle_radius, "particle_radius")
+        self._mut(_set_water_particles, ctypes.byref(inp))
+        # pos, vel, idv and frc own the memory inp points into; they live until here, past the
+        # call, which copied the data in.
 
     def set_camera(self, camera):
         """Sets the camera the foam is found from (spume_sim_set_projection_matrix)."""

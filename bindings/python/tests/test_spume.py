@@ -322,6 +322,307 @@ class TestDamBreak(Errors):
         self.assertTrue(sim.closed)
 
 
+# ---- host-fed water ------------------------------------------------------------------------
+
+TANK = (0.5, 0.1, 0.25)       # L x H (still depth) x W (m)
+LATTICE = (24, 5, 12)         # 1440 particles, about 2 per 1/24 m cell along each axis
+N_HOST = LATTICE[0] * LATTICE[1] * LATTICE[2]
+
+
+def host_sim(**kw):
+    """A host-water simulation over TANK with a camera on the water."""
+    args = dict(domain_max=(TANK[0], 2 * TANK[1], TANK[2]), cell_size=1.0 / 24.0,
+                worker_count=2, water_source="host", max_water_particles=N_HOST)
+    args.update(kw)
+    sim = spume.Simulation(**args)
+    sim.set_camera(spume.Camera.look_at((0.25, 0.35, 0.75), (0.25, 0.05, 0.125), fov_y=1.0,
+                                        near=0.05, far=10.0, width=320, height=240))
+    return sim
+
+
+def wave_lists(t, drift=0.5, amplitude=0.035):
+    """Eq. 17's wave on the lattice at time t, as lists of (x, y, z) (no numpy)."""
+    nx, ny, nz = LATTICE
+    length, depth, width = TANK
+    tau = 2.0 * math.pi
+    k, om = tau / 0.25, tau * 1.5
+    pos, vel = [], []
+    for iz in range(nz):
+        for iy in range(ny):
+            for ix in range(nx):
+                x0, s, z0 = (ix + 0.5) / nx * length, (iy + 0.5) / ny, (iz + 0.5) / nz * width
+                x = math.fmod(x0 + drift * t, length)
+                ph = k * x + math.sin(tau * z0 / width)
+                eta = amplitude * math.sin(ph) * math.cos(om * t)
+                deta = amplitude * (k * drift * math.cos(ph) * math.cos(om * t) -
+                                    om * math.sin(ph) * math.sin(om * t))
+                pos.append((x, s * (depth + eta), z0))
+                vel.append((drift, s * deta, 0.0))
+    return pos, vel
+
+
+def wave_frame(t, drift=0.5, amplitude=0.035):
+    """The wave as the host would hold it: float32 (N, 3) arrays with numpy, lists without."""
+    pos, vel = wave_lists(t, drift, amplitude)
+    if NP is None:
+        return pos, vel
+    return NP.array(pos, dtype=NP.float32), NP.array(vel, dtype=NP.float32)
+
+
+def host_ids():
+    ids = [7000 + 2 * i for i in range(N_HOST)]  # any unique ids, stable across frames
+    return NP.array(ids, dtype=NP.uint64) if NP is not None else ids
+
+
+def sorted_rows(rows):
+    """Rows as a sorted list of float32 values (the library keeps its own order, in float32)."""
+    if NP is not None and isinstance(rows, NP.ndarray):
+        rows = rows.tolist()
+    return sorted(tuple(ctypes.c_float(x).value for x in r) for r in rows)
+
+
+class SpyOnSetWater:
+    """Records the WaterInput each spume_sim_set_water_particles call gets (then makes the call)."""
+
+    def __enter__(self):
+        self.calls = []
+        self._real = spume._set_water_particles
+
+        def spy(handle, input_ref):
+            inp = input_ref._obj  # the WaterInput behind ctypes.byref
+            self.calls.append({name: ctypes.cast(getattr(inp, name), ctypes.c_void_p).value
+                               for name in ("positions", "velocities", "ids", "forces")})
+            self.calls[-1]["count"] = inp.count
+            return self._real(handle, input_ref)
+
+        spume._set_water_particles = spy
+        return self
+
+    def __exit__(self, *exc):
+        spume._set_water_particles = self._real
+        return False
+
+
+class TestHostWater(Errors):
+    def test_water_source_names(self):
+        for name, value in (("host", spume.WATER_SOURCE_HOST),
+                            ("simulated", spume.WATER_SOURCE_SIMULATED),
+                            ("HOST", spume.WATER_SOURCE_HOST)):
+            with small_sim(cell_size=1.0 / 8.0, water_source=name) as sim:
+                self.assertEqual(sim.desc.water_source, value, name)
+        with small_sim(cell_size=1.0 / 8.0) as sim:
+            self.assertEqual(sim.desc.water_source, spume.WATER_SOURCE_SIMULATED, "the default")
+        with small_sim(cell_size=1.0 / 8.0, water_source=spume.WATER_SOURCE_HOST) as sim:
+            self.assertEqual(sim.desc.water_source, spume.WATER_SOURCE_HOST)
+        with self.assertRaises(ValueError):
+            small_sim(water_source="flip")
+        self.assertSpumeError(spume.ERR_INVALID_ARGUMENT, small_sim, water_source=7)
+
+    def test_foam_on_a_host_wave_and_none_on_still_water(self):
+        ids = host_ids()
+        with host_sim() as sim:
+            for step in range(1, 31):
+                pos, vel = wave_frame(step * DT)
+                sim.set_water_particles(pos, vel, ids=ids)
+                sim.step(DT)
+                w = sim.water()
+                self.assertEqual(w.count, N_HOST)
+            self.assertEqual(sorted_rows(w.positions), sorted_rows(pos), "the water is the host's")
+            foam = sim.foam()
+            st = sim.stats()
+            print("\nhost wave, 30 steps: %d foam (spray %d, wave %d, surface %d, bubble %d)"
+                  % ((foam.count,) + tuple(st.foam_by_kind)))
+            self.assertGreater(foam.count, 0, "foam appears on the host's wave")
+            self.assertEqual(st.foam_count, foam.count)
+            self.assertEqual(st.water_count, N_HOST)
+        with host_sim() as still:
+            total = 0
+            for step in range(1, 11):
+                pos, vel = wave_frame(step * DT, drift=0.0, amplitude=0.0)
+                still.set_water_particles(pos, vel, ids=ids)
+                still.step(DT)
+                total += still.foam().count
+            self.assertEqual(total, 0, "still water makes no foam")
+
+    def test_lists_without_ids_forces_and_radius(self):
+        # Lists of triples work with or without numpy; forces and a radius are passed through.
+        with host_sim() as sim:
+            for step in range(1, 4):
+                pos, vel = wave_lists(step * DT)
+                forces = [(0.0, 0.0, 0.0)] * len(pos)
+                sim.set_water_particles(pos, vel, forces=forces, particle_radius=0.01)
+                sim.step(DT)
+            self.assertEqual(sim.water().count, N_HOST)
+            self.assertEqual(sorted_rows(sim.water().positions), sorted_rows(pos))
+            sim.set_water_particles([], [])  # no water is water too
+            sim.step(DT)
+            self.assertEqual(sim.water().count, 0)
+
+    def test_bad_water_is_refused_and_changes_nothing(self):
+        ids = host_ids()
+        with host_sim() as sim:
+            e = self.assertSpumeError(spume.ERR_INVALID_ARGUMENT, sim.step, DT)
+            self.assertIn("no water yet", e.message)
+            e = self.assertSpumeError(spume.ERR_INVALID_ARGUMENT, sim.add_fluid_box,
+                                      (0, 0, 0), (0.1, 0.1, 0.1))
+            self.assertIn("from the host", e.message)
+            self.assertSpumeError(spume.ERR_INVALID_ARGUMENT, sim.add_solid_box,
+                                  (0, 0, 0), (0.1, 0.1, 0.1))
+            self.assertSpumeError(spume.ERR_INVALID_ARGUMENT, sim.add_kill_box,
+                                  (0, 0, 0), (0.1, 0.1, 0.1))
+            pos, vel = wave_lists(DT)
+            sim.set_water_particles(pos, vel, ids=ids)
+            sim.step(DT)
+            kept = sorted_rows(sim.water(copy=True).positions)
+
+            half = N_HOST // 2
+            bad = [list(p) for p in pos[:half]]
+            bad[9][1] = float("nan")
+            e = self.assertSpumeError(spume.ERR_INVALID_ARGUMENT, sim.set_water_particles,
+                                      bad, vel[:half], ids=list(ids[:half]))
+            self.assertIn("water particle 9", e.message)
+            bad[9] = pos[9]
+            bad[4][0] = -1.0
+            e = self.assertSpumeError(spume.ERR_INVALID_ARGUMENT, sim.set_water_particles,
+                                      bad, vel[:half])
+            self.assertIn("water particle 4", e.message)
+            self.assertIn("outside the domain", e.message)
+            bad[4] = pos[4]
+            dup = [int(i) for i in ids[:half]]
+            dup[6] = dup[2]
+            e = self.assertSpumeError(spume.ERR_INVALID_ARGUMENT, sim.set_water_particles,
+                                      bad, vel[:half], ids=dup)
+            self.assertIn("water particle 6", e.message)
+            self.assertSpumeError(spume.ERR_CAPACITY_EXCEEDED, sim.set_water_particles,
+                                  pos + [(0.1, 0.05, 0.1)], vel + [(0.0, 0.0, 0.0)])
+            self.assertSpumeError(spume.ERR_INVALID_ARGUMENT, sim.set_water_particles,
+                                  pos, vel, particle_radius=-1.0)
+            # None of those replaced the water: a step with no new frame holds the last good one.
+            sim.step(DT)
+            w = sim.water()
+            self.assertEqual(w.count, N_HOST)
+            self.assertEqual(sorted_rows(w.positions), kept)
+
+        with small_sim(cell_size=1.0 / 8.0) as own:
+            e = self.assertSpumeError(spume.ERR_INVALID_ARGUMENT, own.set_water_particles,
+                                      pos, vel)
+            self.assertIn("runs its own water", e.message)
+
+    def test_shape_errors_are_caught_before_the_library(self):
+        pos, vel = wave_lists(DT)
+        with host_sim() as sim, SpyOnSetWater() as spy:
+            with self.assertRaises(ValueError) as cm:
+                sim.set_water_particles(pos, vel[:-1])
+            self.assertIn("velocities", str(cm.exception))
+            with self.assertRaises(ValueError):
+                sim.set_water_particles(pos, vel, ids=list(range(len(pos) - 1)))
+            with self.assertRaises(ValueError):
+                sim.set_water_particles(pos, vel, forces=vel[:3])
+            with self.assertRaises(ValueError):
+                sim.set_water_particles([(0.1, 0.1)], [(0.0, 0.0, 0.0)])
+            with self.assertRaises(TypeError):
+                sim.set_water_particles([(0.1, "a", 0.1)], [(0.0, 0.0, 0.0)])
+            with self.assertRaises(TypeError):
+                sim.set_water_particles(pos, vel, ids=[1.5] * len(pos))
+            with self.assertRaises(ValueError):
+                sim.set_water_particles(pos, vel, ids=[-1] * len(pos))
+            if NP is not None:
+                a = NP.array(pos, dtype=NP.float32)
+                v = NP.array(vel, dtype=NP.float32)
+                with self.assertRaises(ValueError):
+                    sim.set_water_particles(a.reshape(-1), v)  # flat, not (N, 3)
+                with self.assertRaises(ValueError):
+                    sim.set_water_particles(a[:, :2], v[:, :2])
+                with self.assertRaises(ValueError):
+                    sim.set_water_particles(a, v[:-1])
+                with self.assertRaises(ValueError):
+                    sim.set_water_particles(a, v, ids=NP.arange(len(a)).reshape(-1, 1))
+                with self.assertRaises(TypeError):
+                    sim.set_water_particles(a, v, ids=NP.zeros(len(a)))  # float ids
+            self.assertEqual(spy.calls, [], "the library was not called")
+
+    def test_numpy_arrays_are_passed_without_copies(self):
+        if NP is None:
+            why = "SPUME_NO_NUMPY is set" if os.environ.get("SPUME_NO_NUMPY") else \
+                "numpy is not importable"
+            print("\nSKIP host water zero-copy: %s (the list path is tested)" % why,
+                  file=sys.stderr)
+            self.skipTest(why)
+        pos, vel = wave_frame(DT)
+        ids = host_ids()
+        forces = NP.zeros_like(vel)
+        with host_sim() as sim, SpyOnSetWater() as spy:
+            # float32 (N, 3) C-contiguous and uint64 (N,): the library reads the arrays' memory.
+            sim.set_water_particles(pos, vel, ids=ids, forces=forces)
+            got = spy.calls[-1]
+            self.assertEqual(got["count"], N_HOST)
+            for name, a in (("positions", pos), ("velocities", vel), ("ids", ids),
+                            ("forces", forces)):
+                self.assertEqual(got[name], a.ctypes.data, name + " was copied")
+            sim.step(DT)
+            self.assertEqual(sorted_rows(sim.water().positions), sorted_rows(pos))
+            # float64, a strided slice and int64 ids: converted once, and the same water arrives.
+            pos2, vel2 = wave_frame(2 * DT)
+            p64 = pos2.astype(NP.float64)
+            wide = NP.zeros((N_HOST, 6), dtype=NP.float32)
+            wide[:, ::2] = vel2
+            strided = wide[:, ::2]
+            self.assertFalse(strided.flags.c_contiguous)
+            i64 = ids.astype(NP.int64)
+            sim.set_water_particles(p64, strided, ids=i64)
+            got = spy.calls[-1]
+            self.assertNotEqual(got["positions"], p64.ctypes.data)
+            self.assertNotEqual(got["velocities"], strided.ctypes.data)
+            self.assertNotEqual(got["ids"], i64.ctypes.data)
+            sim.step(DT)
+            w = sim.water()
+            self.assertEqual(sorted_rows(w.positions), sorted_rows(pos2))
+            self.assertEqual(sorted_rows(w.velocities), sorted_rows(vel2))
+            # Read-only arrays are fine (the library only reads), and a Fortran-order one too.
+            ro = pos2.copy()
+            ro.flags.writeable = False
+            sim.set_water_particles(ro, NP.asfortranarray(vel2), ids=ids)
+            self.assertEqual(spy.calls[-1]["positions"], ro.ctypes.data)
+            sim.step(DT)
+            self.assertEqual(sorted_rows(sim.water().velocities), sorted_rows(vel2))
+
+    def test_host_wave_example(self):
+        if NP is None:
+            why = "SPUME_NO_NUMPY is set" if os.environ.get("SPUME_NO_NUMPY") else \
+                "numpy is not importable"
+            print("\nSKIP examples/host_wave.py: %s (it needs numpy)" % why, file=sys.stderr)
+            self.skipTest(why)
+        sys.path.insert(0, os.path.join(HERE, "..", "examples"))
+        try:
+            import host_wave
+        finally:
+            sys.path.pop(0)
+        base = os.environ.get("SPUME_TEST_TMPDIR")
+        if base:
+            os.makedirs(base, exist_ok=True)
+        out = tempfile.mkdtemp(prefix="spume-host-wave-", dir=base)
+        try:
+            counts = host_wave.main(["--frames", "30", "--particles", "20000", "--out", out])
+            self.assertEqual(len(counts), 30)
+            print("\nhost_wave.py: foam per frame %s" % counts)
+            self.assertGreater(counts[-1], 0, "foam on the example's wave by the end")
+            self.assertGreater(min(counts[-10:]), 0)
+            for frame in (1, 30):
+                path = os.path.join(out, "foam_%04d.ply" % frame)
+                self.assertTrue(os.path.isfile(path), path)
+            with open(os.path.join(out, "foam_0030.ply")) as f:
+                lines = f.read().splitlines()
+            self.assertEqual(lines[0], "ply")
+            self.assertIn("element vertex %d" % counts[-1], lines)
+            body = lines[lines.index("end_header") + 1:]
+            self.assertEqual(len(body), counts[-1])
+            x, y, z, kind = body[0].split()
+            self.assertIn(int(kind), (spume.FOAM_KIND_SPRAY, spume.FOAM_KIND_WAVE,
+                                      spume.FOAM_KIND_SURFACE, spume.FOAM_KIND_BUBBLE))
+        finally:
+            shutil.rmtree(out, ignore_errors=True)
+
+
 class TestSceneFile(Errors):
     def test_scene_file_loads_and_errors_name_the_line(self):
         root = os.path.normpath(os.path.join(HERE, "..", "..", ".."))
