@@ -7,7 +7,8 @@
 #   docs/rotating-emitter-overlay.png                        Fig. 15: the same run's frame, method
 #                                                            white and baseline red (--color comparison)
 #   docs/u-corridor.png                                      Fig. 14: foam coloured by angular speed
-#   docs/dam-break.png, still-tank.png, db128.png            plain
+#   docs/dam-break.png, still-tank.png, db128.png            with (left) and without (right), plain
+#                                                            colours
 # Every run also leaves its animation (animation.png, an APNG) and log in $OUT/<preset>/.
 # Usage: sh docs/make_images.sh   (from the repository root; tens of minutes on 2 cores)
 # Settings from the environment, for a quick check of the script:
@@ -64,12 +65,12 @@ for p in $PRESETS; do
     db128)
       # The benchmark scene has only its base size (and tiny): its last of 60 steps.
       if [ "$SIZE" = tiny ]; then sz=tiny; else sz=base; fi
-      run "$p" "$sz"
-      cp "$(last "$p" frame_)" "$DEST/$p.png"
+      run "$p" "$sz" --compare --color plain
+      cp "$(last "$p" compare_)" "$DEST/$p.png"
       ;;
     *)
-      run "$p" "$SIZE"
-      cp "$(last "$p" frame_)" "$DEST/$p.png"
+      run "$p" "$SIZE" --compare --color plain
+      cp "$(last "$p" compare_)" "$DEST/$p.png"
       ;;
   esac
 done
