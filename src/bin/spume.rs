@@ -1,8 +1,10 @@
 //! `spume`: run the paper's scenes or a scene file, writing preview images, PLY particles and
-//! per-frame stats; list the presets; benchmark.
+//! per-frame stats; list the presets; add foam to a water cache; benchmark.
 
+use clap::{Args, CommandFactory, Parser, Subcommand, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
 use spume::foam::metrics::FoamMetrics;
+use spume::math::Vec3;
 use spume::render::animation::Animation;
 use spume::render::preview::{render_frame, with_viewport, ColorMode, FrameStyle, Image};
 use spume::scene::{presets, Scene};
@@ -14,91 +16,265 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::Instant;
 
-const USAGE: &str = "\
-usage:
-  spume run <preset | scene.toml> [--preview | --paper | --tiny | --size NAME|base] [--frames N] [--fps F]
-            [--out DIR] [--png] [--ply] [--maps] [--compare] [--color plain|angular|comparison]
-            [--threads N] [--viewport WxH] [--no-animation]
-  spume foam <cache> --fps F (--scene scene.toml | --eye X,Y,Z --target X,Y,Z [--fov DEG])
-            [--viewport WxH] [--cell-size M] [--radius M] [--frames N] [--out DIR] [--png] [--ply]
-            [--compare] [--color plain|angular|comparison] [--threads N] [--no-animation]
-  spume scenes                  list the presets
-  spume bench [--steps N] [--preset NAME] [--size NAME] [--threads N]
-  spume bench --host-water [--particles N] [--viewport WxH] [--steps N] [--threads N]
+/// Turbulent foam on FLIP water (Kim et al. 2022): scenes, water caches, benchmarks.
+#[derive(Parser)]
+#[command(
+    name = "spume",
+    version,
+    override_usage = "spume <COMMAND>",
+    after_help = "`spume <command> --help` explains a command and its options."
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Option<Command>,
+}
 
-run writes into DIR (default out/<scene>): frame_NNNN.png, water_NNNN.ply, foam_NNNN.ply and
-stats.jsonl (with the foam's measures: clumping, slip, spread, symmetry); --png/--ply/--maps
-choose which (default: --png --ply); --compare also carries the foam without the angular method
-(foam_baseline_NNNN.ply, compare_NNNN.png: with | without) and prints both sets' measures.
-With PNG output, animation.png (an APNG of every frame at the run's fps; the side-by-side with
---compare) is written too, unless --no-animation. --viewport WxH renders (and finds foam) at
-another size: the vertical view is kept, the screen maps follow the viewport.
-Ctrl-C finishes the current frame and stops; every file written is complete.
-foam adds foam to a water cache on disk: <cache> is a directory of PLY files, or a pattern
-with a # run or %04d (frame_####.ply), one file per frame at F frames per second, with x y z
-and a velocity (vx vy vz or velocity_x ...; an integer id is used when present). The camera comes
-from the scene's [camera] (its [sim] gives the domain and cell size, its [foam] the foam settings)
-or from --eye/--target; without a scene the domain is the cache's bounds (padded) and the cell
-size twice the particle spacing unless --cell-size. It writes foam_NNNN.ply, frame_NNNN.png,
-animation.png and stats.jsonl like run (--ply/--png choose).
+/// A flag given twice is not an error: the last one counts (`args_override_self`).
+#[derive(Subcommand)]
+enum Command {
+    /// Run a preset or a scene file, writing images, particles and stats
+    #[command(after_long_help = RUN_HELP, args_override_self = true)]
+    Run(RunArgs),
+    /// List the presets, one line each
+    Scenes,
+    /// Time DB128 and a preset per step and stage, or the foam alone (--host-water)
+    #[command(after_long_help = BENCH_HELP, args_override_self = true)]
+    Bench(BenchArgs),
+    /// Add foam to a water cache on disk (a PLY sequence)
+    #[command(after_long_help = FOAM_HELP, args_override_self = true)]
+    Foam(FoamArgs),
+}
+
+const RUN_HELP: &str = "\
+run steps the scene frame by frame (whole steps of at most the scene's dt) and writes into DIR
+(default out/<scene>): frame_NNNN.png, water_NNNN.ply, foam_NNNN.ply and stats.jsonl (with the
+foam's measures: clumping, slip, spread, symmetry), maps/*_NNNN.png (--maps) and scene.toml;
+--png/--ply/--maps choose which (without any, the scene's [output] table: by default --png --ply).
+--compare also carries the foam without the angular method (foam_baseline_NNNN.ply,
+compare_NNNN.png: with | without) and prints both sets' measures. With PNG output,
+animation.png (an APNG of every frame at the run's fps; the side-by-side with --compare) is
+written too, unless --no-animation. --viewport WxH renders (and finds foam) at another size: the
+vertical view is kept, the screen maps follow the viewport.
+Ctrl-C finishes the current frame and stops (exit 130); every file written is complete.";
+
+const FOAM_HELP: &str = "\
+foam adds foam to a water cache on disk, one step per cache frame: <CACHE> is a directory of PLY
+files, or a pattern with a # run or %04d (frame_####.ply), one file per frame at --fps frames a
+second, with x y z and a velocity (vx vy vz or velocity_x ...; an integer id is used when
+present). The camera comes from the scene's [camera] (its [sim] gives the domain and cell size,
+its [foam] the foam settings; its water is ignored) or from --eye/--target; without a scene the
+domain is the cache's bounds (padded) and the cell size twice the particle spacing unless
+--cell-size. Particles outside the domain are left out, with a warning. It writes into DIR
+(default out/foam-<cache name>) foam_NNNN.ply, frame_NNNN.png, animation.png and stats.jsonl
+like run (--ply/--png choose; not the water, which is yours).";
+
+const BENCH_HELP: &str = "\
+bench runs DB128 and one preset (default tornado at preview) for --steps steps and prints the
+median seconds per step and per stage over all but the first 5 steps, the foam count and the
+peak RSS.
 bench --host-water times the foam alone on water handed over as a host would (Eq. 17's wave
 in a 2 x 0.25 x 1 m tank, 130 k particles), at 400x300 and 800x600 unless --viewport.";
 
-struct Args {
-    rest: Vec<String>,
+/// `--preview | --paper | --tiny | --size NAME|base`: one at most.
+#[derive(Args)]
+#[group(id = "size_choice", multiple = false)]
+struct SizeArgs {
+    /// The preview size (the default where the scene defines it)
+    #[arg(long)]
+    preview: bool,
+    /// The paper's size
+    #[arg(long)]
+    paper: bool,
+    /// The test-only tiny size
+    #[arg(long)]
+    tiny: bool,
+    /// A size the scene defines, or `base` for the scene's own values
+    #[arg(long, value_name = "NAME|base")]
+    size: Option<String>,
 }
 
-impl Args {
-    fn flag(&mut self, name: &str) -> bool {
-        let before = self.rest.len();
-        self.rest.retain(|a| a != name);
-        before != self.rest.len()
+impl SizeArgs {
+    /// The size asked for, if any.
+    fn name(&self) -> Option<String> {
+        [
+            (self.preview, "preview"),
+            (self.paper, "paper"),
+            (self.tiny, "tiny"),
+        ]
+        .into_iter()
+        .find(|(on, _)| *on)
+        .map(|(_, n)| n.to_string())
+        .or_else(|| self.size.clone())
     }
-    fn value(&mut self, name: &str) -> Result<Option<String>, String> {
-        match self.rest.iter().position(|a| a == name) {
-            None => Ok(None),
-            Some(i) => {
-                if i + 1 >= self.rest.len() {
-                    return Err(format!("{name} needs a value"));
-                }
-                let v = self.rest.remove(i + 1);
-                self.rest.remove(i);
-                Ok(Some(v))
-            }
+}
+
+/// `--color` (ASCII case ignored): white foam; the foam's angular speed, blue to red (Fig. 14);
+/// with the method white and the baseline red (Fig. 15).
+#[derive(Clone, Copy, ValueEnum)]
+enum Color {
+    Plain,
+    Angular,
+    Comparison,
+}
+
+impl From<Color> for ColorMode {
+    fn from(c: Color) -> ColorMode {
+        match c {
+            Color::Plain => ColorMode::Plain,
+            Color::Angular => ColorMode::AngularSpeed,
+            Color::Comparison => ColorMode::Comparison,
         }
     }
-    fn parsed<T: std::str::FromStr>(&mut self, name: &str) -> Result<Option<T>, String> {
-        match self.value(name)? {
-            None => Ok(None),
-            Some(v) => v
-                .parse()
-                .map(Some)
-                .map_err(|_| format!("{name}: cannot read `{v}` as a number")),
-        }
-    }
-    fn done(self) -> Result<(), String> {
-        match self.rest.first() {
-            None => Ok(()),
-            Some(a) if a.starts_with('-') => Err(format!("unknown option `{a}`")),
-            Some(a) => Err(format!("unexpected argument `{a}`")),
-        }
-    }
+}
+
+#[derive(Args)]
+struct RunArgs {
+    /// A preset (`spume scenes` lists them) or a scene file
+    #[arg(value_name = "PRESET|SCENE.toml")]
+    scene: String,
+    #[command(flatten)]
+    size: SizeArgs,
+    /// Frames to run [default: the scene's]
+    #[arg(long, value_name = "N")]
+    frames: Option<u32>,
+    /// Frames per second [default: the scene's]
+    #[arg(long, value_name = "F", allow_negative_numbers = true)]
+    fps: Option<f32>,
+    /// Where to write [default: the scene's [output] dir, else out/<scene>]
+    #[arg(long, value_name = "DIR")]
+    out: Option<PathBuf>,
+    /// Write the preview images
+    #[arg(long)]
+    png: bool,
+    /// Write the water and foam particles
+    #[arg(long)]
+    ply: bool,
+    /// Write the screen maps (maps/)
+    #[arg(long)]
+    maps: bool,
+    /// Also run the foam without the angular method, and show both
+    #[arg(long)]
+    compare: bool,
+    /// plain, angular, comparison [default: the scene's; --compare: comparison]
+    #[arg(
+        long,
+        value_name = "MODE",
+        ignore_case = true,
+        hide_possible_values = true
+    )]
+    color: Option<Color>,
+    /// Worker threads, 0 one per core [default: the scene's]
+    #[arg(long, value_name = "N")]
+    threads: Option<u32>,
+    /// Render (and find foam) at this size in pixels, e.g. 800x600
+    #[arg(long, value_name = "WxH", value_parser = viewport_arg)]
+    viewport: Option<[u32; 2]>,
+    /// No animation.png
+    #[arg(long)]
+    no_animation: bool,
+}
+
+#[derive(Args)]
+struct BenchArgs {
+    /// Steps to time (the first 5 are not counted)
+    #[arg(long, value_name = "N", default_value_t = 60)]
+    steps: usize,
+    /// Worker threads
+    #[arg(long, value_name = "N", default_value_t = 2)]
+    threads: u32,
+    /// The preset timed after DB128
+    #[arg(long, value_name = "NAME", default_value = "tornado")]
+    preset: String,
+    #[command(flatten)]
+    size: SizeArgs,
+    /// Time the foam alone, on host-fed water (Eq. 17's wave in a tank)
+    #[arg(long, conflicts_with_all = ["preset", "size_choice"])]
+    host_water: bool,
+    /// Water particles, with --host-water
+    #[arg(
+        long,
+        value_name = "N",
+        default_value_t = 130_000,
+        requires = "host_water"
+    )]
+    particles: usize,
+    /// One camera size, with --host-water [default: 400x300 and 800x600]
+    #[arg(long, value_name = "WxH", value_parser = viewport_arg, requires = "host_water")]
+    viewport: Option<[u32; 2]>,
+}
+
+#[derive(Args)]
+struct FoamArgs {
+    /// A directory of PLY files, or a pattern such as water_####.ply or water_%04d.ply
+    #[arg(value_name = "CACHE")]
+    cache: PathBuf,
+    /// The frame rate the cache was written at
+    #[arg(long, value_name = "F", allow_negative_numbers = true)]
+    fps: f32,
+    /// A scene file: its camera, domain, cell size and foam settings
+    #[arg(long, value_name = "SCENE.toml")]
+    scene: Option<String>,
+    /// The camera's position, in metres
+    #[arg(long, value_name = "X,Y,Z", value_parser = point_arg, allow_hyphen_values = true, requires = "target")]
+    eye: Option<Vec3>,
+    /// The point the camera looks at, in metres
+    #[arg(long, value_name = "X,Y,Z", value_parser = point_arg, allow_hyphen_values = true, requires = "eye")]
+    target: Option<Vec3>,
+    /// The vertical field of view, with --eye/--target [default: 45]
+    #[arg(long, value_name = "DEG", requires = "eye")]
+    fov: Option<f32>,
+    /// Camera size in pixels [default: the scene camera's, else 400x300]
+    #[arg(long, value_name = "WxH", value_parser = viewport_arg)]
+    viewport: Option<[u32; 2]>,
+    /// Grid cell size (m) [default: the scene's, else 2 particle spacings]
+    #[arg(long, value_name = "M", allow_negative_numbers = true)]
+    cell_size: Option<f32>,
+    /// Water particle radius (m) [default: from the cell size]
+    #[arg(long, value_name = "M")]
+    radius: Option<f32>,
+    /// Stop after N cache frames [default: all]
+    #[arg(long, value_name = "N")]
+    frames: Option<u32>,
+    /// Where to write [default: out/foam-<cache name>]
+    #[arg(long, value_name = "DIR")]
+    out: Option<PathBuf>,
+    /// Write the preview images (without --png/--ply: both)
+    #[arg(long)]
+    png: bool,
+    /// Write the foam particles (without --png/--ply: both)
+    #[arg(long)]
+    ply: bool,
+    /// Also run the foam without the angular method, and show both
+    #[arg(long)]
+    compare: bool,
+    /// plain, angular, comparison [default: plain; --compare: comparison]
+    #[arg(
+        long,
+        value_name = "MODE",
+        ignore_case = true,
+        hide_possible_values = true
+    )]
+    color: Option<Color>,
+    /// Worker threads, 0 one per core [default: the scene's, else 0]
+    #[arg(long, value_name = "N")]
+    threads: Option<u32>,
+    /// No animation.png
+    #[arg(long)]
+    no_animation: bool,
 }
 
 fn main() {
-    let mut argv: Vec<String> = std::env::args().skip(1).collect();
-    if argv.is_empty() || argv[0] == "-h" || argv[0] == "--help" || argv[0] == "help" {
-        println!("{USAGE}");
-        return;
-    }
-    let cmd = argv.remove(0);
-    let args = Args { rest: argv };
-    let r = match cmd.as_str() {
-        "run" => run(args),
-        "scenes" => scenes(args),
-        "bench" => bench(args),
-        "foam" => foam(args),
-        other => Err(format!("unknown command `{other}`\n{USAGE}")),
+    let cli = Cli::parse();
+    let r = match cli.command {
+        // Without a command: the help, as `spume --help` gives it.
+        None => {
+            let _ = Cli::command().print_help();
+            Ok(0)
+        }
+        Some(Command::Run(a)) => run(a),
+        Some(Command::Scenes) => scenes(),
+        Some(Command::Bench(a)) => bench(a),
+        Some(Command::Foam(a)) => foam(a),
     };
     match r {
         Ok(code) => std::process::exit(code),
@@ -109,8 +285,7 @@ fn main() {
     }
 }
 
-fn scenes(args: Args) -> Result<i32, String> {
-    args.done()?;
+fn scenes() -> Result<i32, String> {
     for p in presets::LIST {
         println!("{:<18}{}", p.name, p.summary);
     }
@@ -118,23 +293,6 @@ fn scenes(args: Args) -> Result<i32, String> {
         "\nrun one: spume run <name> --preview --out out/<name>   (sizes: tiny, preview, paper)"
     );
     Ok(0)
-}
-
-fn size_arg(args: &mut Args) -> Result<Option<String>, String> {
-    let mut size = args.value("--size")?;
-    for (flag, name) in [
-        ("--preview", "preview"),
-        ("--paper", "paper"),
-        ("--tiny", "tiny"),
-    ] {
-        if args.flag(flag) {
-            if size.is_some() {
-                return Err("give one size: --preview, --paper or --size NAME".into());
-            }
-            size = Some(name.into());
-        }
-    }
-    Ok(size)
 }
 
 fn e2s(e: Error) -> String {
@@ -154,29 +312,23 @@ struct Outputs {
     water_ply: bool,
 }
 
-fn run(mut args: Args) -> Result<i32, String> {
-    let size_given = size_arg(&mut args)?;
-    let frames: Option<u32> = args.parsed("--frames")?;
-    let fps: Option<f32> = args.parsed("--fps")?;
-    let threads: Option<u32> = args.parsed("--threads")?;
-    let out = args.value("--out")?;
-    let color = args.value("--color")?;
-    let compare = args.flag("--compare");
-    let no_animation = args.flag("--no-animation");
-    let viewport = args
-        .value("--viewport")?
-        .map(|v| viewport_arg(&v))
-        .transpose()?;
-    let (png, ply, maps) = (args.flag("--png"), args.flag("--ply"), args.flag("--maps"));
-    if args.rest.is_empty() {
-        return Err(format!("run needs a preset or a scene file\n{USAGE}"));
-    }
-    if let Some(a) = args.rest.iter().find(|a| a.starts_with('-')) {
-        return Err(format!("unknown option `{a}`\n{USAGE}"));
-    }
-    let what = args.rest.remove(0);
-    args.done()?;
-
+fn run(a: RunArgs) -> Result<i32, String> {
+    let RunArgs {
+        scene: what,
+        size,
+        frames,
+        fps,
+        out,
+        png,
+        ply,
+        maps,
+        compare,
+        color,
+        threads,
+        viewport,
+        no_animation,
+    } = a;
+    let size_given = size.name();
     let scene = Scene::load(&what).map_err(e2s)?;
     // --preview is the default where the scene defines it.
     // --size base runs the scene's own values.
@@ -232,7 +384,7 @@ fn run(mut args: Args) -> Result<i32, String> {
     run.check_frames()?;
     // --compare draws the two sets white and red unless a colour mode is chosen.
     let mode: ColorMode = match color {
-        Some(c) => c.parse().map_err(e2s)?,
+        Some(c) => c.into(),
         None if compare && run.color == "plain" => ColorMode::Comparison,
         None => run.color.parse().map_err(e2s)?,
     };
@@ -242,10 +394,9 @@ fn run(mut args: Args) -> Result<i32, String> {
             scene.name()
         ));
     }
-    let out = PathBuf::from(
-        out.or_else(|| run.out_dir.clone())
-            .unwrap_or_else(|| format!("out/{}", scene.name())),
-    );
+    let out = out
+        .or_else(|| run.out_dir.clone().map(PathBuf::from))
+        .unwrap_or_else(|| PathBuf::from(format!("out/{}", scene.name())));
     std::fs::create_dir_all(&out).map_err(|e| format!("cannot create {}: {e}", out.display()))?;
     if outputs.maps {
         std::fs::create_dir_all(out.join("maps"))
@@ -405,9 +556,9 @@ fn frame_loop(
     Ok(0)
 }
 
-/// `--viewport WxH`.
+/// `--viewport WxH` (clap names the flag in its error).
 fn viewport_arg(v: &str) -> Result<[u32; 2], String> {
-    let bad = || format!("--viewport: cannot read `{v}` as WIDTHxHEIGHT in pixels, e.g. 800x600");
+    let bad = || format!("cannot read `{v}` as WIDTHxHEIGHT in pixels, e.g. 800x600");
     let (w, h) = v.split_once(['x', 'X']).ok_or_else(bad)?;
     let (w, h) = (
         w.trim().parse().map_err(|_| bad())?,
@@ -661,15 +812,16 @@ fn stats_line(
     )
 }
 
-fn bench(mut args: Args) -> Result<i32, String> {
-    let steps: usize = args.parsed("--steps")?.unwrap_or(60);
-    let threads: Option<u32> = args.parsed("--threads")?;
-    if args.flag("--host-water") {
-        return host_bench(args, steps, threads.unwrap_or(2));
+fn bench(a: BenchArgs) -> Result<i32, String> {
+    let steps = a.steps;
+    if a.host_water {
+        return host_bench(steps, a.threads, a.particles, a.viewport);
     }
-    let preset = args.value("--preset")?.unwrap_or_else(|| "tornado".into());
-    let size = size_arg(&mut args)?.unwrap_or_else(|| "preview".into());
-    args.done()?;
+    let preset = a.preset;
+    // --size base: the preset's own values.
+    let size = a.size.name().unwrap_or_else(|| "preview".into());
+    let size = (size != "base").then_some(size);
+    let threads = Some(a.threads);
     if steps < 10 {
         return Err("--steps must be at least 10 (the first 5 are not timed)".into());
     }
@@ -678,13 +830,11 @@ fn bench(mut args: Args) -> Result<i32, String> {
     }
     let mut runs = vec![("db128", None)];
     if preset != "db128" {
-        runs.push((preset.as_str(), Some(size.as_str())));
+        runs.push((preset.as_str(), size.as_deref()));
     }
     for (name, sz) in runs {
         let scene = Scene::load(name).map_err(e2s)?;
-        let built = scene
-            .build_with(sz, Some(threads.unwrap_or(2)), false)
-            .map_err(e2s)?;
+        let built = scene.build_with(sz, threads, false).map_err(e2s)?;
         let mut sim = built.sim;
         let dt = built.run.dt;
         println!(
@@ -719,16 +869,19 @@ fn bench(mut args: Args) -> Result<i32, String> {
 }
 
 /// `spume bench --host-water`: the foam pipeline alone on host-fed water (Eq. 17's wave in 3D).
-fn host_bench(mut args: Args, steps: usize, threads: u32) -> Result<i32, String> {
+fn host_bench(
+    steps: usize,
+    threads: u32,
+    n: usize,
+    viewport: Option<[u32; 2]>,
+) -> Result<i32, String> {
     use spume::math::camera::{look_at, Camera};
     use spume::validation::WaveTank;
     use spume::{SimDesc, WaterInput, WaterSource};
-    let n: usize = args.parsed("--particles")?.unwrap_or(130_000);
-    let viewports = match args.value("--viewport")? {
-        Some(v) => vec![viewport_arg(&v)?],
+    let viewports = match viewport {
+        Some(v) => vec![v],
         None => vec![[400, 300], [800, 600]],
     };
-    args.done()?;
     if !(10..=100_000).contains(&steps) {
         return Err("--steps must be in [10, 100000] (the first 5 are not timed)".into());
     }
@@ -805,19 +958,17 @@ fn host_bench(mut args: Args, steps: usize, threads: u32) -> Result<i32, String>
     Ok(0)
 }
 
-/// A point `X,Y,Z`.
-fn point_arg(name: &str, v: &str) -> Result<spume::math::Vec3, String> {
+/// A point `X,Y,Z` (clap names the flag in its error).
+fn point_arg(v: &str) -> Result<Vec3, String> {
     let p: Vec<f32> = v
         .split(',')
         .map(|c| c.trim().parse::<f32>())
         .collect::<Result<_, _>>()
-        .map_err(|_| format!("{name}: cannot read `{v}` as X,Y,Z (metres), e.g. 0.5,1.2,2"))?;
+        .map_err(|_| format!("cannot read `{v}` as X,Y,Z (metres), e.g. 0.5,1.2,2"))?;
     if p.len() != 3 || !p.iter().all(|c| c.is_finite()) {
-        return Err(format!(
-            "{name}: need three finite numbers X,Y,Z, got `{v}`"
-        ));
+        return Err(format!("need three finite numbers X,Y,Z, got `{v}`"));
     }
-    Ok(spume::math::Vec3::new(p[0], p[1], p[2]))
+    Ok(Vec3::new(p[0], p[1], p[2]))
 }
 
 /// Twice the particle spacing (8 particles a cell): the spacing from the volume the particles
@@ -836,39 +987,29 @@ fn cell_size_of(x: &[spume::math::Vec3], lo: [f32; 3], hi: [f32; 3]) -> f32 {
 }
 
 /// `spume foam`: foam on a water cache read frame by frame (host-fed water).
-fn foam(mut args: Args) -> Result<i32, String> {
+fn foam(a: FoamArgs) -> Result<i32, String> {
     use spume::io::ply::{cache_frames, read_water_ply, WaterPoints};
     use spume::math::camera::{look_at, Camera};
     use spume::{SimDesc, WaterInput, WaterSource};
-    let fps: Option<f32> = args.parsed("--fps")?;
-    let scene_path = args.value("--scene")?;
-    let eye = args.value("--eye")?;
-    let target = args.value("--target")?;
-    let fov: Option<f32> = args.parsed("--fov")?;
-    let viewport = args
-        .value("--viewport")?
-        .map(|v| viewport_arg(&v))
-        .transpose()?;
-    let cell: Option<f32> = args.parsed("--cell-size")?;
-    let radius: Option<f32> = args.parsed("--radius")?;
-    let max_frames: Option<u32> = args.parsed("--frames")?;
-    let threads: Option<u32> = args.parsed("--threads")?;
-    let out = args.value("--out")?;
-    let color = args.value("--color")?;
-    let compare = args.flag("--compare");
-    let no_animation = args.flag("--no-animation");
-    let (png, ply) = (args.flag("--png"), args.flag("--ply"));
-    if args.rest.is_empty() {
-        return Err(format!(
-            "foam needs a water cache (a directory or a pattern such as water_####.ply)\n{USAGE}"
-        ));
-    }
-    if let Some(a) = args.rest.iter().find(|a| a.starts_with('-')) {
-        return Err(format!("unknown option `{a}`\n{USAGE}"));
-    }
-    let cache = PathBuf::from(args.rest.remove(0));
-    args.done()?;
-    let fps = fps.ok_or("foam needs --fps F: the frame rate the cache was written at")?;
+    let FoamArgs {
+        cache,
+        fps,
+        scene: scene_path,
+        eye,
+        target,
+        fov,
+        viewport,
+        cell_size: cell,
+        radius,
+        frames: max_frames,
+        out,
+        png,
+        ply,
+        compare,
+        color,
+        threads,
+        no_animation,
+    } = a;
     if !(fps.is_finite() && fps > 0.0 && fps <= 10_000.0) {
         return Err(format!("--fps must be in (0, 10000], got {fps}"));
     }
@@ -952,14 +1093,14 @@ fn foam(mut args: Args) -> Result<i32, String> {
         .max_water_particles
         .max((first.positions.len() as u32).saturating_mul(2));
     let mut sim = Simulation::new(desc.clone()).map_err(e2s)?;
-    let cam = match (&eye, &target) {
+    let cam = match (eye, target) {
         (Some(e), Some(t)) => {
             let vp = viewport
                 .or(scene_cam.map(|c| c.viewport()))
                 .unwrap_or([400, 300]);
             let desc = look_at(
-                point_arg("--eye", e)?,
-                point_arg("--target", t)?,
+                e,
+                t,
                 spume::math::Vec3::y(),
                 fov.unwrap_or(45.0).to_radians(),
                 0.05,
@@ -991,7 +1132,7 @@ fn foam(mut args: Args) -> Result<i32, String> {
         water_ply: false,
     };
     let mode: ColorMode = match color {
-        Some(c) => c.parse().map_err(e2s)?,
+        Some(c) => c.into(),
         None if compare => ColorMode::Comparison,
         None => ColorMode::Plain,
     };
@@ -999,7 +1140,7 @@ fn foam(mut args: Args) -> Result<i32, String> {
         .file_stem()
         .map(|s| s.to_string_lossy().replace(['#', '%'], ""))
         .unwrap_or_else(|| "cache".into());
-    let out = PathBuf::from(out.unwrap_or_else(|| format!("out/foam-{name}")));
+    let out = out.unwrap_or_else(|| PathBuf::from(format!("out/foam-{name}")));
     std::fs::create_dir_all(&out).map_err(|e| format!("cannot create {}: {e}", out.display()))?;
     eprintln!(
         "foam on {}: {} frames at {fps} fps, {} particles in the first, grid {:?} of {:.4} m, {} workers -> {}",

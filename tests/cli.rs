@@ -1,0 +1,237 @@
+//! The `spume` command line as a new user meets it: `--help`/`-h` on the command and on every
+//! subcommand, `--version`, misspelt flags answered with the near one, usage errors with exit
+//! code 2. Nothing here runs a simulation.
+
+use std::process::{Command, Output};
+
+fn spume(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_spume"))
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+fn show(o: &Output) -> String {
+    format!(
+        "exit {}\n--- stdout ---\n{}\n--- stderr ---\n{}",
+        o.status,
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    )
+}
+
+/// Runs `args`, expects exit 0, returns stdout.
+fn help_of(args: &[&str]) -> String {
+    let o = spume(args);
+    assert_eq!(o.status.code(), Some(0), "spume {args:?}: {}", show(&o));
+    String::from_utf8(o.stdout).unwrap()
+}
+
+/// Runs `args`, expects a usage error (exit 2), returns stderr.
+fn usage_error(args: &[&str]) -> String {
+    let o = spume(args);
+    assert_eq!(o.status.code(), Some(2), "spume {args:?}: {}", show(&o));
+    assert!(o.stdout.is_empty(), "spume {args:?}: {}", show(&o));
+    String::from_utf8(o.stderr).unwrap()
+}
+
+const COMMANDS: [&str; 4] = ["run", "scenes", "bench", "foam"];
+
+#[test]
+fn help_lists_every_command_on_one_line() {
+    for flag in ["--help", "-h"] {
+        let h = help_of(&[flag]);
+        for cmd in COMMANDS {
+            assert!(
+                h.lines()
+                    .any(|l| l.trim_start().starts_with(cmd) && l.len() > cmd.len() + 4),
+                "spume {flag}: no line for {cmd}\n{h}"
+            );
+        }
+        assert!(h.contains("spume <command> --help"), "{h}");
+        assert!(h.contains("--version"), "{h}");
+    }
+    // Without arguments: the same help, exit 0.
+    assert_eq!(help_of(&[]), help_of(&["--help"]));
+}
+
+#[test]
+fn every_subcommand_has_help_with_its_options() {
+    let options: [(&str, &[&str]); 4] = [
+        (
+            "run",
+            &[
+                "--preview",
+                "--paper",
+                "--tiny",
+                "--size",
+                "--frames",
+                "--fps",
+                "--out",
+                "--png",
+                "--ply",
+                "--maps",
+                "--compare",
+                "--color",
+                "--threads",
+                "--viewport",
+                "--no-animation",
+            ],
+        ),
+        ("scenes", &["--help"]),
+        (
+            "bench",
+            &[
+                "--steps",
+                "--preset",
+                "--size",
+                "--threads",
+                "--host-water",
+                "--particles",
+                "--viewport",
+            ],
+        ),
+        (
+            "foam",
+            &[
+                "--fps",
+                "--scene",
+                "--eye",
+                "--target",
+                "--fov",
+                "--viewport",
+                "--cell-size",
+                "--radius",
+                "--frames",
+                "--out",
+                "--png",
+                "--ply",
+                "--compare",
+                "--color",
+                "--threads",
+                "--no-animation",
+            ],
+        ),
+    ];
+    for (cmd, opts) in options {
+        let short = help_of(&[cmd, "-h"]);
+        let long = help_of(&[cmd, "--help"]);
+        // `spume help <command>` is `spume <command> --help`.
+        assert_eq!(help_of(&["help", cmd]), long, "spume help {cmd}");
+        for h in [&short, &long] {
+            assert!(h.contains(&format!("Usage: spume {cmd}")), "{cmd}:\n{h}");
+            for o in opts {
+                assert!(h.contains(o), "spume {cmd} help lacks {o}:\n{h}");
+            }
+        }
+    }
+    // --help carries the long description of what each command does.
+    let run = help_of(&["run", "--help"]);
+    for s in ["out/<scene>", "stats.jsonl", "animation.png", "Ctrl-C"] {
+        assert!(run.contains(s), "run --help lacks {s}:\n{run}");
+    }
+    let foam = help_of(&["foam", "--help"]);
+    for s in ["%04d", "velocity", "[camera]", "out/foam-<cache name>"] {
+        assert!(foam.contains(s), "foam --help lacks {s}:\n{foam}");
+    }
+    let bench = help_of(&["bench", "--help"]);
+    for s in ["bench --host-water", "Eq. 17", "400x300", "[default: 60]"] {
+        assert!(bench.contains(s), "bench --help lacks {s}:\n{bench}");
+    }
+}
+
+#[test]
+fn version_is_the_crate_version() {
+    let want = format!("spume {}\n", env!("CARGO_PKG_VERSION"));
+    for flag in ["--version", "-V"] {
+        assert_eq!(help_of(&[flag]), want, "spume {flag}");
+    }
+}
+
+#[test]
+fn a_misspelt_flag_suggests_the_near_one() {
+    for (args, bad, near) in [
+        (
+            &["run", "tornado", "--framez", "3"][..],
+            "--framez",
+            "--frames",
+        ),
+        (&["bench", "--host-watr"][..], "--host-watr", "--host-water"),
+        (
+            &["foam", "c", "--fps", "30", "--scen", "s.toml"][..],
+            "--scen",
+            "--scene",
+        ),
+    ] {
+        let e = usage_error(args);
+        assert!(e.contains(&format!("unexpected argument '{bad}'")), "{e}");
+        assert!(
+            e.contains(&format!("a similar argument exists: '{near}'")),
+            "{e}"
+        );
+    }
+    let e = usage_error(&["bnech"]);
+    assert!(e.contains("'bnech'") && e.contains("'bench'"), "{e}");
+}
+
+#[test]
+fn usage_errors_exit_2_and_name_the_flag() {
+    // One size at most.
+    let e = usage_error(&["run", "tornado", "--tiny", "--paper"]);
+    assert!(e.contains("--tiny") && e.contains("--paper"), "{e}");
+    let e = usage_error(&["run", "tornado", "--preview", "--size", "base"]);
+    assert!(e.contains("--preview") && e.contains("--size"), "{e}");
+    // Values are checked where they are read.
+    for (args, flag) in [
+        (&["run", "tornado", "--frames", "x"][..], "--frames"),
+        (&["run", "tornado", "--threads", "-"][..], "--threads"),
+        (&["run", "tornado", "--viewport", "200"][..], "--viewport"),
+        (&["run", "tornado", "--color", "red"][..], "--color"),
+        (&["bench", "--steps", "many"][..], "--steps"),
+        (&["foam", "c", "--fps", "30", "--eye", "1,2"][..], "--eye"),
+    ] {
+        let e = usage_error(args);
+        assert!(e.contains(flag), "spume {args:?}: {e}");
+    }
+    // A scene or a cache is required; --fps for foam too.
+    assert!(usage_error(&["run"]).contains("<PRESET|SCENE.toml>"));
+    let e = usage_error(&["foam", "c", "--eye", "0,0,1", "--target", "0,0,0"]);
+    assert!(e.contains("--fps"), "{e}");
+    // --eye and --target go together; --particles and --viewport are --host-water's.
+    assert!(usage_error(&["foam", "c", "--fps", "30", "--eye", "-1,0,2"]).contains("--target"));
+    assert!(usage_error(&["bench", "--particles", "5000"]).contains("--host-water"));
+    assert!(usage_error(&["bench", "--host-water", "--preset", "tornado"]).contains("--preset"));
+    assert!(usage_error(&["scenes", "extra"]).contains("'extra'"));
+    // Errors found after parsing keep the `spume:` prefix and exit 2.
+    let e = usage_error(&["run", "no-such-scene"]);
+    assert!(
+        e.starts_with("spume: ") && e.contains("no-such-scene"),
+        "{e}"
+    );
+    let e = usage_error(&["foam", "c", "--fps", "30"]);
+    assert!(e.starts_with("spume: ") && e.contains("camera"), "{e}");
+    let e = usage_error(&[
+        "foam", "c", "--fps", "-3", "--eye", "0,0,1", "--target", "0,0,0",
+    ]);
+    assert!(e.starts_with("spume: --fps must be in (0, 10000]"), "{e}");
+}
+
+#[test]
+fn colour_modes_ignore_case_and_flags_may_repeat() {
+    // Accepted by the parser; the run then stops at the missing scene (exit 2, its own message).
+    let e = usage_error(&[
+        "run",
+        "no-such-scene",
+        "--color",
+        "ANGULAR",
+        "--tiny",
+        "--tiny",
+        "--frames",
+        "1",
+        "--frames=2",
+    ]);
+    assert!(
+        e.starts_with("spume: ") && e.contains("no-such-scene"),
+        "{e}"
+    );
+}
