@@ -1,10 +1,12 @@
 """spume: turbulent foam on FLIP water, Python bindings of the C API (include/spume.h) via ctypes."""
 
-# The library is found from $SPUME_LIBRARY (a path to libspume.so), else next to this package,
-# else ctypes.util.find_library("spume"). numpy is optional: with numpy, water()/foam() give
-# read-only numpy arrays that VIEW the library's memory (zero-copy; valid until the next call that
-# changes the simulation; pass copy=True for owned copies) and copy_foam() gives a structured array
-# (a copy); without numpy (or with SPUME_NO_NUMPY=1 in the environment) they give lists of tuples.
+# The library is found from $SPUME_LIBRARY (a path to libspume.so), else next to this package
+# (where `pip install ./bindings/python` puts it), else ctypes.util.find_library("spume"); else
+# the import fails naming each place. numpy (a dependency of the pip package, optional from
+# source): water()/foam()/baseline_foam() give read-only numpy arrays that VIEW the library's
+# memory (zero-copy; valid until the next call that changes the simulation; pass copy=True for
+# owned copies); copy_foam() and screen_map() give arrays the library copied into (the C API
+# copies those); without numpy (or with SPUME_NO_NUMPY=1 in the environment) lists of tuples.
 # Host-fed water (Simulation(water_source="host"), set_water_particles) takes numpy arrays without
 # copying them when they are already float32 (N, 3) (uint64 (N,) for ids) and C-contiguous, and
 # lists of (x, y, z) triples with or without numpy.
@@ -427,6 +429,8 @@ _camera_project = _fn("spume_camera_project", _u32, _P(CameraDesc), _pf, _pf)
 _camera_unproject = _fn("spume_camera_unproject", _u32, _P(CameraDesc), _pf, _pf)
 _step = _fn("spume_sim_step", _u32, _sim_p, _flt)
 _get_foam_buffer = _fn("spume_sim_get_foam_buffer", _u32, _sim_p, _P(FoamBuffer))
+_get_baseline_foam_buffer = _fn("spume_sim_get_baseline_foam_buffer", _u32, _sim_p,
+                                _P(FoamBuffer))
 _copy_foam = _fn("spume_sim_copy_foam", _u32, _sim_p, _P(FoamParticle), _sz, _P(_sz))
 _get_screen_map = _fn("spume_sim_get_screen_map", _u32, _sim_p, _u32, _pf, _sz, _P(ScreenMap))
 _get_water_buffer = _fn("spume_sim_get_water_buffer", _u32, _sim_p, _P(WaterBuffer))
@@ -1143,8 +1147,19 @@ class Simulation:
             self._call(_get_foam_buffer, ctypes.byref(buf))
             return FoamView(self, buf, copy, _use_numpy(use_numpy))
 
+    def baseline_foam(self, copy=False, use_numpy=None):
+        """Comparison mode (compare_baseline=1): the foam advected without the angular term, as
+        foam() (numpy views or copies, or lists); SpumeError ERR_NOT_FOUND when the mode is off."""
+        buf = FoamBuffer()
+        with self._lock:
+            self._call(_get_baseline_foam_buffer, ctypes.byref(buf))
+            return FoamView(self, buf, copy, _use_numpy(use_numpy))
+
     def screen_map(self, kind=SCREEN_MAP_DEPTH, use_numpy=None):
-        """(ScreenMap, data): a (height, width) float32 array (a copy) or a list of rows."""
+        """(ScreenMap, data): a (height, width) float32 array (a copy) or a list of rows.
+
+        A copy because the C API has no borrowed map (spume_sim_get_screen_map copies into the
+        caller's buffer): the library writes straight into the array's memory, once."""
         # kind: a SCREEN_MAP_* value or "depth", "acceleration", "curvature", "candidates".
         if isinstance(kind, str):
             try:

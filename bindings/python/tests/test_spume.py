@@ -1,7 +1,7 @@
 """Tests of the Python bindings: run with plain `python3 bindings/python/tests/test_spume.py`."""
 
-# Needs SPUME_LIBRARY=/path/to/libspume.so (or libspume.so next to the package) and
-# PYTHONPATH=bindings/python. Optional: SPUME_INCLUDE_DIR (default: include/ of this checkout),
+# Needs `pip install ./bindings/python`, or SPUME_LIBRARY=/path/to/libspume.so and
+# PYTHONPATH=bindings/python. Also runs under pytest (`pytest bindings/python/tests`). Optional: SPUME_INCLUDE_DIR (default: include/ of this checkout),
 # SPUME_TEST_TMPDIR (where the C size program is built; default: a temporary directory),
 # SPUME_NO_NUMPY=1 (test the list path only, even when numpy is installed).
 
@@ -15,8 +15,10 @@ import tempfile
 import unittest
 
 HERE = os.path.dirname(os.path.abspath(__file__))
-sys.path.insert(0, os.path.dirname(HERE))  # bindings/python, if PYTHONPATH does not have it
 
+# No sys.path entry for the source tree here: `spume` is whichever the environment gives (the
+# installed package, or bindings/python on PYTHONPATH), so an installed package is what its tests
+# test. SPUME_TEST_INSTALLED=1 (CI's fresh virtualenv) also checks that it is the installed one.
 import spume  # noqa: E402
 
 INCLUDE_DIR = os.environ.get("SPUME_INCLUDE_DIR") or os.path.normpath(
@@ -33,6 +35,13 @@ def small_sim(**kw):
                 worker_count=2, seed=7)
     args.update(kw)
     return spume.Simulation(**args)
+
+
+def FoamBufferOf(sim, fn):
+    """The raw SpumeFoamBuffer that fn (a spume_sim_get_*foam_buffer) fills, for comparisons."""
+    buf = spume.FoamBuffer()
+    sim._call(fn, ctypes.byref(buf))
+    return buf
 
 
 class Errors(unittest.TestCase):
@@ -56,6 +65,20 @@ class TestLibrary(unittest.TestCase):
         self.assertEqual(spume.status_name(spume.ERR_NOT_FOUND), "SPUME_ERR_NOT_FOUND")
         self.assertEqual(spume.status_name(12345), "SPUME_STATUS_UNKNOWN")
         self.assertTrue(os.path.isfile(spume.LIBRARY_PATH))
+
+    def test_installed_package(self):
+        # CI's fresh virtualenv sets SPUME_TEST_INSTALLED=1: the package and its library must be
+        # the installed ones (site-packages), not the source tree or a build folder.
+        if os.environ.get("SPUME_TEST_INSTALLED", "") in ("", "0"):
+            self.skipTest("SPUME_TEST_INSTALLED not set (testing spume from %s)"
+                          % os.path.dirname(spume.__file__))
+        import sysconfig
+        pkg = os.path.dirname(os.path.realpath(spume.__file__))
+        site = os.path.realpath(sysconfig.get_paths()["platlib"])
+        self.assertEqual(os.path.dirname(pkg), site, "spume imported from outside site-packages")
+        self.assertFalse(os.environ.get("SPUME_LIBRARY"), "SPUME_LIBRARY overrides the wheel's")
+        self.assertEqual(os.path.realpath(spume.LIBRARY_PATH), os.path.join(pkg, "libspume.so"))
+        self.assertTrue(spume.HAVE_NUMPY, "numpy is a dependency of the package")
 
     def test_header_layout_matches_ctypes(self):
         # The import-time check, once more, visibly.
@@ -711,6 +734,37 @@ class TestBuffers(unittest.TestCase):
                 self.assertEqual((r.position, r.id, r.kind), (p, i, k))
             info, rows = sim.screen_map(spume.SCREEN_MAP_CURVATURE, use_numpy=False)
             self.assertEqual((len(rows), len(rows[0])), (info.height, info.width))
+
+    def test_baseline_foam(self):
+        with self._scene() as sim:
+            with self.assertRaises(spume.SpumeError) as cm:
+                sim.baseline_foam()
+            self.assertEqual(cm.exception.status, spume.ERR_NOT_FOUND)
+            self.assertIn("compare_baseline", cm.exception.message)
+        sim = small_sim(compare_baseline=1)
+        with sim:
+            sim.add_fluid_box((0, 0, 0), (0.2, 0.3, 0.5))
+            sim.set_camera(spume.Camera.look_at((0.25, 0.25, 1.5), (0.25, 0.25, 0.25),
+                                                width=320, height=240))
+            for _ in range(12):
+                sim.step(DT)
+            base = sim.baseline_foam()
+            self.assertIsInstance(base, spume.FoamView)
+            self.assertEqual(len(base.ids), base.count)
+            raw = FoamBufferOf(sim, spume._get_baseline_foam_buffer)
+            self.assertEqual(base.count, raw.count)
+            if NP is not None and base.count:
+                p = base.positions
+                self.assertFalse(p.flags.owndata or p.flags.writeable, "a read-only view")
+                self.assertEqual(p.__array_interface__["data"][0],
+                                 ctypes.cast(raw.positions, ctypes.c_void_p).value)
+                self.assertEqual(p.shape, (base.count, 3))
+                c = sim.baseline_foam(copy=True)
+                self.assertTrue(NP.array_equal(c.positions, p))
+            sim.step(DT)
+            if base.count:
+                with self.assertRaises(spume.StaleViewError):
+                    base.positions
 
     def test_numpy_views(self):
         if NP is None:
