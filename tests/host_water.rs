@@ -122,40 +122,33 @@ fn rel(a: f64, b: f64) -> f64 {
 // particle's back-traced position and L is not carried: the 25%. The newborns' screen
 // histograms must overlap by 80% (the same crests foam).
 
-#[test]
-fn dam_break_foam_on_host_water_matches_own_water() {
-    let t = run_twin("dam-break", 24, true);
+/// Runs the twin and checks the mean counts within `count_tol` and the newborns' overlap above
+/// `overlap_min`.
+fn check_twin(preset: &str, with_ids: bool, count_tol: f64, overlap_min: f64) {
+    let t = run_twin(preset, 24, with_ids);
     assert!(
         t.own_mean > 50.0,
         "too little foam to compare: {}",
         t.own_mean
     );
-    assert!(rel(t.own_mean, t.host_mean) < 0.10);
-    assert!(t.overlap > 0.8, "overlap {}", t.overlap);
+    let r = rel(t.own_mean, t.host_mean);
+    assert!(r < count_tol, "counts {} vs {}", t.own_mean, t.host_mean);
+    assert!(t.overlap > overlap_min, "overlap {}", t.overlap);
+}
+
+#[test]
+fn dam_break_foam_on_host_water_matches_own_water() {
+    check_twin("dam-break", true, 0.10, 0.8);
 }
 
 #[test]
 fn rotating_emitter_foam_on_host_water_matches_own_water() {
-    let t = run_twin("rotating-emitter", 24, true);
-    assert!(
-        t.own_mean > 50.0,
-        "too little foam to compare: {}",
-        t.own_mean
-    );
-    assert!(rel(t.own_mean, t.host_mean) < 0.10);
-    assert!(t.overlap > 0.8, "overlap {}", t.overlap);
+    check_twin("rotating-emitter", true, 0.10, 0.8);
 }
 
 #[test]
 fn without_ids_there_is_still_foam() {
-    let t = run_twin("dam-break", 24, false);
-    assert!(
-        t.own_mean > 50.0,
-        "too little foam to compare: {}",
-        t.own_mean
-    );
-    assert!(rel(t.own_mean, t.host_mean) < 0.25);
-    assert!(t.overlap > 0.7, "overlap {}", t.overlap);
+    check_twin("dam-break", false, 0.25, 0.7);
 }
 
 fn host_sim() -> Simulation {
