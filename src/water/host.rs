@@ -201,11 +201,9 @@ impl Flip {
                 ));
             }
             // No new frame: the water holds still over this step.
-            let mg = self.gravity * self.particle_mass();
-            let p = &mut self.p;
-            p.v_prev.clone_from(&p.v);
-            p.force.iter_mut().for_each(|f| *f = -mg);
-            p.accel.iter_mut().for_each(|a| *a = 0.0);
+            let m = self.particle_mass();
+            self.p.v_prev.clone_from(&self.p.v);
+            self.p.set_step_forces(exec, dt, m, self.gravity, None);
             self.time += dt as f64;
             self.steps += 1;
             self.host.as_mut().expect("host-fed water").frames += 1;
@@ -321,27 +319,7 @@ impl Flip {
             });
         }
 
-        // Force and acceleration over the step.
-        let m = self.particle_mass();
-        let g = self.gravity;
-        {
-            let (v, vp) = (&p.v, &p.v_prev);
-            let acc = acc.as_deref();
-            exec.chunks_mut2(&mut p.accel, &mut p.force, CHUNK, |s, ac, fc| {
-                for o in 0..ac.len() {
-                    let i = s + o;
-                    let (a, f) = match acc {
-                        Some(acc) => ((acc[i] + g).norm(), acc[i] * m),
-                        None => {
-                            let dv = (v[i] - vp[i]) / dt;
-                            (dv.norm(), (dv - g) * m)
-                        }
-                    };
-                    ac[o] = a;
-                    fc[o] = f;
-                }
-            });
-        }
+        p.set_step_forces(exec, dt, self.particle_mass(), self.gravity, acc.as_deref());
         self.p = p;
         self.near_surface = self.surface_flags(exec);
         self.time += dt as f64;

@@ -480,17 +480,7 @@ impl Flip {
 
         // Per-particle acceleration and non-gravitational force over the step.
         let m = self.particle_mass();
-        let g = self.gravity;
-        {
-            let (v, vp) = (&self.p.v, &self.p.v_prev);
-            exec.chunks_mut2(&mut self.p.accel, &mut self.p.force, CHUNK, |s, ac, fc| {
-                for (o, (a, f)) in ac.iter_mut().zip(fc.iter_mut()).enumerate() {
-                    let dv = (v[s + o] - vp[s + o]) / dt;
-                    *a = dv.norm();
-                    *f = (dv - g) * m;
-                }
-            });
-        }
+        self.p.set_step_forces(exec, dt, m, self.gravity, None);
         st.max_speed = exec
             .map_ranges(self.p.len(), CHUNK, |r| {
                 self.p.v[r].iter().fold(0.0f32, |m, v| m.max(v.norm()))

@@ -45,6 +45,32 @@ impl Particles {
         }
     }
 
+    /// The step's outputs from v(t) and v(t + dt): |dv| / dt (Sec. 3.1.1) and the
+    /// non-gravitational force m (dv / dt - g); with `given` (the host's non-gravitational
+    /// accelerations), |a + g| and m a instead.
+    pub fn set_step_forces(
+        &mut self,
+        exec: &Exec,
+        dt: f32,
+        m: f32,
+        g: Vec3,
+        given: Option<&[Vec3]>,
+    ) {
+        let (v, vp) = (&self.v, &self.v_prev);
+        exec.chunks_mut2(&mut self.accel, &mut self.force, CHUNK, |s, ac, fc| {
+            for (o, (a, f)) in ac.iter_mut().zip(fc.iter_mut()).enumerate() {
+                let i = s + o;
+                (*a, *f) = match given {
+                    Some(acc) => ((acc[i] + g).norm(), acc[i] * m),
+                    None => {
+                        let dv = (v[i] - vp[i]) / dt;
+                        (dv.norm(), (dv - g) * m)
+                    }
+                };
+            }
+        });
+    }
+
     /// Keeps the particles whose `keep` flag is set, in order.
     pub fn retain_mask(&mut self, keep: &[bool]) {
         use crate::par::retain_mask as f;
