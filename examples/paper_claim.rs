@@ -1,5 +1,5 @@
 //! The paper's whole Sec. 5.2 claim on its scenes, at a size you choose (default preview), after
-//! 2 s in comparison mode: livelier (more slip), less clumped (higher Clark-Evans R), as much foam
+//! 2 s (the tornado: its whole 4 s run) in comparison mode: livelier (more slip), less clumped (higher Clark-Evans R), as much foam
 //! (within 10%) and as many bubbles (within 5 points), and for the tornado more symmetric foam
 //! about the axis. Prints both sets' figures and exits 1 when any part of the claim fails.
 //!
@@ -21,7 +21,9 @@ fn main() {
     }
     let mut failed = Vec::new();
     for p in &presets {
-        let c = match compare(p, &size, 60, None) {
+        // The tornado's vortex ramps up over 3 s: its whole run (4 s), the others 2 s.
+        let frames = if p == "tornado" { 120 } else { 60 };
+        let c = match compare(p, &size, frames, None) {
             Ok(c) => c,
             Err(e) => {
                 eprintln!("{p}: {e}");
@@ -29,7 +31,7 @@ fn main() {
             }
         };
         let (w, b) = (c.with, c.baseline);
-        println!("{p} ({size}, 2 s, {} water):", c.water);
+        println!("{p} ({size}, {} s, {} water):", frames / 30, c.water);
         println!("  {:<28} {:>12} {:>12}", "", "with", "baseline");
         let rows: [Row; 6] = [
             ("foam", |m| m.count),

@@ -1,15 +1,19 @@
 //! The paper's Sec. 5.2 claim, measured on its scenes at preview size after 2 s in comparison mode
 //! (`spume::validation_claim`): with the method the foam is livelier (more slip against the
 //! water), while the amount of foam and of bubbles stays that of the baseline (the method moves the
-//! foam, it does not sink it). The other half of the claim, less clumped (a higher Clark-Evans R)
-//! and, in the tornado, more symmetric, does not hold today: the `paper_claim` example checks the
-//! whole claim and exits 1 when any part fails, and the README gives its figures. These tests
-//! assert what holds, and each can fail.
+//! foam, it does not sink it), and over the tornado's whole run its foam is the more symmetric
+//! about the axis. Less clumped (a higher Clark-Evans R) does not hold today: the `paper_claim`
+//! example checks the whole claim and exits 1 when any part fails, and the README gives its
+//! figures. These tests assert what holds, and each can fail.
 
 use spume::validation_claim::{compare, Comparison};
 
 fn run(preset: &str) -> Comparison {
-    let c = compare(preset, "preview", 60, Some(2)).unwrap();
+    run_for(preset, 60)
+}
+
+fn run_for(preset: &str, frames: u32) -> Comparison {
+    let c = compare(preset, "preview", frames, Some(2)).unwrap();
     println!("{preset}: with the method {:?}", c.with);
     println!("{preset}: baseline        {:?}", c.baseline);
     assert_eq!(c.with.samples, 10);
@@ -59,8 +63,21 @@ fn two_boxes_foam_is_livelier_and_stays_on_the_surface() {
     livelier("two-boxes", &c);
 }
 
+/// Fig. 13 over the preset's whole run (4 s: the vortex ramps up over 3 s, and at 2 s there is
+/// little foam and both sets are about as symmetric, 1.54 against 1.48): the foam stays on the
+/// surface, and about the axis it is the more symmetric with the method ("our technique expressed
+/// the foam effects symmetrically"), by the max / min of its counts in 8 sectors over the last
+/// second. Measured 4.2 against 4.9: both are far from 1 (foam is born where the camera sees a
+/// crest, and the funnel hides its near inner wall), so the test asks only for the order.
 #[test]
-fn tornado_foam_stays_on_the_surface() {
-    let c = run("tornado");
+fn tornado_foam_stays_on_the_surface_and_is_the_more_symmetric() {
+    let c = run_for("tornado", 120);
     stays_on_the_surface("tornado", &c);
+    let (w, b) = (&c.with, &c.baseline);
+    assert!(
+        w.sector_ratio.is_finite() && w.sector_ratio < b.sector_ratio,
+        "tornado: sector max / min {:.3} with vs {:.3} without",
+        w.sector_ratio,
+        b.sector_ratio
+    );
 }
