@@ -76,6 +76,16 @@
 #define SPUME_WATER_SOURCE_HOST 1
 
 /**
+ * Pressure preconditioner: one multigrid V-cycle (McAdams et al. 2010; default).
+ */
+#define SPUME_PRESSURE_PRECONDITIONER_MULTIGRID 0
+
+/**
+ * Pressure preconditioner: MIC(0), incomplete Cholesky (sequential).
+ */
+#define SPUME_PRESSURE_PRECONDITIONER_MIC0 1
+
+/**
  * Emitter shape: box with half_extents.
  */
 #define SPUME_EMITTER_SHAPE_BOX 0
@@ -355,6 +365,12 @@ typedef struct SpumeSimDesc {
    * foam stages use for the velocity field and the neighbour search).
    */
   uint32_t water_source;
+  /**
+   * Preconditioner of the pressure solve: SPUME_PRESSURE_PRECONDITIONER_MULTIGRID (default: a
+   * V-cycle, McAdams et al. 2010) or SPUME_PRESSURE_PRECONDITIONER_MIC0. Appended after ABI 2's
+   * first layout: a struct_size that ends before it gets the default.
+   */
+  uint32_t pressure_preconditioner;
 } SpumeSimDesc;
 
 /**

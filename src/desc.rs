@@ -11,6 +11,18 @@ pub enum Transfer {
     Apic,
 }
 
+/// The preconditioner of the pressure solve's conjugate gradients.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum PressurePreconditioner {
+    /// One multigrid V-cycle (McAdams, Sifakis & Teran 2010): iterations nearly independent of
+    /// the grid size, parallel (default).
+    #[default]
+    Multigrid,
+    /// Modified incomplete Cholesky, MIC(0) (Bridson 2015): sequential, iterations grow with the
+    /// grid.
+    Mic0,
+}
+
 /// Where the water the foam stages read comes from.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum WaterSource {
@@ -58,6 +70,8 @@ pub struct SimDesc {
     pub pressure_tolerance: f32,
     /// Most PCG iterations per solve. Default 1000.
     pub max_pressure_iterations: u32,
+    /// Preconditioner of the pressure PCG. Default `PressurePreconditioner::Multigrid`.
+    pub pressure_preconditioner: PressurePreconditioner,
     /// Refill holes and thin over-full cells every step. Default true.
     pub reseed: bool,
     /// Strength in [0, 1] of the pass that pushes apart particles closer than their rest spacing
@@ -251,6 +265,7 @@ impl Default for SimDesc {
             density: 1000.0,
             pressure_tolerance: 1e-6,
             max_pressure_iterations: 1000,
+            pressure_preconditioner: PressurePreconditioner::Multigrid,
             reseed: true,
             particle_separation: 0.5,
             foam: FoamParams::default(),

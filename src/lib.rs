@@ -41,7 +41,7 @@ pub mod validation_claim;
 pub mod validation_fig5;
 pub mod water;
 
-pub use desc::{FoamParams, SimDesc, Transfer, WaterSource};
+pub use desc::{FoamParams, PressurePreconditioner, SimDesc, Transfer, WaterSource};
 pub use error::{Error, ErrorKind, Result};
 pub use frame::{VelocityField, WaterFrame};
 pub use math::motion::MatrixLayout;

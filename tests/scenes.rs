@@ -331,3 +331,32 @@ fn keyframes_move_the_centre_and_turn_about_it() {
     }
     assert!(b.sim.inside_solid([0.25, 0.25, 0.43]));
 }
+
+#[test]
+fn the_pressure_preconditioner_is_a_sim_key() {
+    let m = err_of(
+        "precon.toml",
+        &format!("{BASE}pressure_preconditioner = \"jacobi\"\n"),
+    );
+    assert!(m.contains(":4:"), "{m}");
+    assert!(m.contains("sim.pressure_preconditioner"), "{m}");
+    assert!(m.contains("\"multigrid\" or \"mic0\""), "{m}");
+    for (name, want) in [
+        ("mic0", spume::PressurePreconditioner::Mic0),
+        ("multigrid", spume::PressurePreconditioner::Multigrid),
+    ] {
+        let p = write(
+            &format!("precon_{name}.toml"),
+            &format!("{BASE}pressure_preconditioner = \"{name}\"\n"),
+        );
+        let built = Scene::from_file(&p).unwrap().build(None).unwrap();
+        assert_eq!(built.sim.desc().pressure_preconditioner, want);
+    }
+    // The default.
+    let p = write("precon_default.toml", BASE);
+    let built = Scene::from_file(&p).unwrap().build(None).unwrap();
+    assert_eq!(
+        built.sim.desc().pressure_preconditioner,
+        spume::PressurePreconditioner::Multigrid
+    );
+}

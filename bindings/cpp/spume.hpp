@@ -129,6 +129,11 @@ public:
         raw.water_source = source;
         return *this;
     }
+    /// Sets the pressure preconditioner (SPUME_PRESSURE_PRECONDITIONER_*; default multigrid).
+    SimDesc& pressure_preconditioner(std::uint32_t p) noexcept {
+        raw.pressure_preconditioner = p;
+        return *this;
+    }
     /// The host's water: water_source(SPUME_WATER_SOURCE_HOST).
     SimDesc& host_water() noexcept { return water_source(SPUME_WATER_SOURCE_HOST); }
 

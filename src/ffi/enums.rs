@@ -25,6 +25,11 @@ pub const SPUME_WATER_SOURCE_SIMULATED: u32 = 0;
 /// each step; no FLIP runs and the scene calls are refused.
 pub const SPUME_WATER_SOURCE_HOST: u32 = 1;
 
+/// Pressure preconditioner: one multigrid V-cycle (McAdams et al. 2010; default).
+pub const SPUME_PRESSURE_PRECONDITIONER_MULTIGRID: u32 = 0;
+/// Pressure preconditioner: MIC(0), incomplete Cholesky (sequential).
+pub const SPUME_PRESSURE_PRECONDITIONER_MIC0: u32 = 1;
+
 /// Emitter shape: box with half_extents.
 pub const SPUME_EMITTER_SHAPE_BOX: u32 = 0;
 /// Emitter shape: sphere with radius.

@@ -4,7 +4,7 @@ use super::enums::*;
 use super::status::*;
 use super::versioned::{init_versioned, read_versioned, versioned, Versioned};
 use super::{bool01, c_str_arg, cstring, finish, guard, req_mut, with_sim_mut};
-use crate::desc::{FoamParams, SimDesc, Transfer};
+use crate::desc::{FoamParams, PressurePreconditioner, SimDesc, Transfer};
 use crate::sim::Simulation;
 use std::cell::{Cell, RefCell};
 use std::ffi::{c_char, c_void, CString};
@@ -109,6 +109,10 @@ pub struct SpumeSimDesc {
     /// particles, spume_sim_set_water_particles; the domain and cell_size still give the grid the
     /// foam stages use for the velocity field and the neighbour search).
     pub water_source: u32,
+    /// Preconditioner of the pressure solve: SPUME_PRESSURE_PRECONDITIONER_MULTIGRID (default: a
+    /// V-cycle, McAdams et al. 2010) or SPUME_PRESSURE_PRECONDITIONER_MIC0. Appended after ABI 2's
+    /// first layout: a struct_size that ends before it gets the default.
+    pub pressure_preconditioner: u32,
 }
 
 /// A simulation handle (opaque). One thread at a time; separate handles are independent.
@@ -169,6 +173,7 @@ pub(super) fn default_sim_desc() -> SpumeSimDesc {
         compare_baseline: d.foam.compare_baseline as u32,
         metrics: d.foam.metrics as u32,
         water_source: SPUME_WATER_SOURCE_SIMULATED,
+        pressure_preconditioner: SPUME_PRESSURE_PRECONDITIONER_MULTIGRID,
     }
 }
 
@@ -200,6 +205,18 @@ fn sim_desc_from_c(c: &SpumeSimDesc) -> Call<SimDesc> {
         density: c.density,
         pressure_tolerance: c.pressure_tolerance,
         max_pressure_iterations: c.max_pressure_iterations,
+        pressure_preconditioner: match c.pressure_preconditioner {
+            SPUME_PRESSURE_PRECONDITIONER_MULTIGRID => PressurePreconditioner::Multigrid,
+            SPUME_PRESSURE_PRECONDITIONER_MIC0 => PressurePreconditioner::Mic0,
+            v => {
+                return Err(fail(
+                    SPUME_ERR_INVALID_ARGUMENT,
+                    format!(
+                    "pressure_preconditioner {v} is not a SPUME_PRESSURE_PRECONDITIONER_* value"
+                ),
+                ))
+            }
+        },
         reseed: bool01(c.reseed, "reseed")?,
         particle_separation: c.particle_separation,
         water_source: match c.water_source {
@@ -239,14 +256,18 @@ fn sim_desc_from_c(c: &SpumeSimDesc) -> Call<SimDesc> {
     })
 }
 
-versioned!(SpumeSimDesc, default_sim_desc();
+// ABI 2 published the struct up to water_source: pressure_preconditioner (appended since) is
+// optional, taking its default when a caller's struct ends before it.
+versioned!(SpumeSimDesc, default_sim_desc(),
+    min_size = std::mem::offset_of!(SpumeSimDesc, pressure_preconditioner);
     struct_size, abi_version, domain_min, domain_max, cell_size, gravity, worker_count, seed,
     max_water_particles, max_foam_particles, max_substeps, max_cfl, max_dt, flip_ratio, transfer,
     particles_per_cell, density, pressure_tolerance, max_pressure_iterations, reseed,
     particle_separation, angular_momentum, alpha, beta, gamma, inertia_k, projective_spacing,
     log_callback, log_user_data, curvature_iterations, spawn_rate, weber_min, weber_max,
     foam_lifetime, momentum_gain, max_screen_density, spray_drag, bubble_buoyancy, bubble_drag,
-    cohesion, angular_support, angular_velocity_limit, compare_baseline, metrics, water_source);
+    cohesion, angular_support, angular_velocity_limit, compare_baseline, metrics, water_source,
+    pressure_preconditioner);
 
 /// Fills desc with the defaults. Use SPUME_SIM_DESC_INIT(&desc).
 #[no_mangle]

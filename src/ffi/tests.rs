@@ -158,8 +158,8 @@ fn versioned_structs_are_checked() {
     desc.domain_max = [0.25; 3];
     assert_eq!(unsafe { spume_sim_create(&desc, &mut out) }, SPUME_OK);
     unsafe { spume_sim_destroy(out) };
-    // Smaller than the published struct.
-    desc.struct_size = size - 8;
+    // Smaller than the first published struct (ABI 2's ended before pressure_preconditioner).
+    desc.struct_size = std::mem::offset_of!(SpumeSimDesc, pressure_preconditioner) - 8;
     assert_eq!(
         unsafe { spume_sim_create(&desc, &mut out) },
         SPUME_ERR_ABI_MISMATCH
@@ -258,4 +258,34 @@ fn create_errors_reach_the_thread_and_truncate_cleanly() {
         unsafe { spume_sim_create(&d, std::ptr::null_mut()) },
         SPUME_ERR_NULL_ARGUMENT
     );
+}
+
+#[test]
+fn an_abi_2_sim_desc_without_the_preconditioner_gets_multigrid() {
+    // A caller built against ABI 2's first header: its struct ends before pressure_preconditioner.
+    let old = std::mem::offset_of!(SpumeSimDesc, pressure_preconditioner);
+    let mut d = default_sim_desc();
+    d.pressure_preconditioner = SPUME_PRESSURE_PRECONDITIONER_MIC0;
+    d.struct_size = old;
+    let got = read_versioned(&d as *const SpumeSimDesc, "desc")
+        .ok()
+        .unwrap();
+    assert_eq!(
+        got.pressure_preconditioner,
+        SPUME_PRESSURE_PRECONDITIONER_MULTIGRID
+    );
+    d.struct_size = std::mem::size_of::<SpumeSimDesc>();
+    let got = read_versioned(&d as *const SpumeSimDesc, "desc")
+        .ok()
+        .unwrap();
+    assert_eq!(
+        got.pressure_preconditioner,
+        SPUME_PRESSURE_PRECONDITIONER_MIC0
+    );
+    // An unknown value is refused at create.
+    d.pressure_preconditioner = 7;
+    let mut sim = std::ptr::null_mut();
+    let st = unsafe { spume_sim_create(&d, &mut sim) };
+    assert_eq!(st, SPUME_ERR_INVALID_ARGUMENT);
+    assert!(sim.is_null());
 }

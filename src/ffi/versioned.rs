@@ -27,6 +27,20 @@ macro_rules! versioned {
             }
         }
     };
+    // A struct that has grown since it was first published: `min` is its first size.
+    ($t:ty, $defaults:expr, min_size = $min:expr; $($f:ident),+ $(,)?) => {
+        impl Versioned for $t {
+            fn offsets() -> Vec<usize> {
+                vec![$(std::mem::offset_of!($t, $f)),+]
+            }
+            fn defaults() -> Self {
+                $defaults
+            }
+            fn min_size() -> usize {
+                $min
+            }
+        }
+    };
 }
 pub(super) use versioned;
 

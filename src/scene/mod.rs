@@ -8,7 +8,7 @@ mod obj;
 pub mod presets;
 pub mod spec;
 
-use crate::desc::{SimDesc, Transfer};
+use crate::desc::{PressurePreconditioner, SimDesc, Transfer};
 use crate::error::{Error, ErrorKind, Result};
 use crate::math::camera::{look_at, Camera, CameraDesc, ClipDepth};
 use crate::math::motion::{Key, MatrixLayout, Track};
@@ -339,6 +339,17 @@ impl Scene {
         Ok(())
     }
 
+    /// Overrides the file's `[sim] pressure_preconditioner` (as `spume bench --preconditioner`).
+    pub fn set_pressure_preconditioner(&mut self, p: PressurePreconditioner) {
+        self.spec.sim.pressure_preconditioner = Some(
+            match p {
+                PressurePreconditioner::Multigrid => "multigrid",
+                PressurePreconditioner::Mic0 => "mic0",
+            }
+            .into(),
+        );
+    }
+
     /// The scene file's text.
     pub fn source(&self) -> &str {
         &self.source
@@ -431,6 +442,20 @@ impl Scene {
                     return Err(self.err(
                         "sim.transfer",
                         format!("unknown transfer `{o}`: use \"flip\" or \"apic\""),
+                    ))
+                }
+            };
+        }
+        if let Some(t) = &sim.pressure_preconditioner {
+            d.pressure_preconditioner = match t.as_str() {
+                "multigrid" => PressurePreconditioner::Multigrid,
+                "mic0" => PressurePreconditioner::Mic0,
+                o => {
+                    return Err(self.err(
+                        "sim.pressure_preconditioner",
+                        format!(
+                            "unknown pressure_preconditioner `{o}`: use \"multigrid\" or \"mic0\""
+                        ),
                     ))
                 }
             };

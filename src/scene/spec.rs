@@ -59,6 +59,8 @@ pub struct SimSpec {
     pub density: Option<f32>,
     pub pressure_tolerance: Option<f32>,
     pub max_pressure_iterations: Option<u32>,
+    /// "multigrid" or "mic0".
+    pub pressure_preconditioner: Option<String>,
 }
 
 #[derive(Deserialize, Debug, Default, Clone)]

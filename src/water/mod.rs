@@ -7,6 +7,7 @@ pub mod forces;
 pub mod grid;
 pub mod host;
 pub mod mesh;
+mod multigrid;
 pub mod particles;
 pub mod pressure;
 pub mod reseed;
@@ -110,6 +111,7 @@ pub struct Flip {
     density: f32,
     tolerance: f64,
     max_iterations: u32,
+    preconditioner: crate::desc::PressurePreconditioner,
     max_cfl: f32,
     max_substeps: u32,
     seed: u64,
@@ -152,6 +154,7 @@ impl Flip {
             density: desc.density,
             tolerance: desc.pressure_tolerance as f64,
             max_iterations: desc.max_pressure_iterations,
+            preconditioner: desc.pressure_preconditioner,
             max_cfl: desc.max_cfl,
             max_substeps: desc.max_substeps,
             seed: desc.seed,
@@ -410,6 +413,7 @@ impl Flip {
                 density: self.density,
                 tolerance: self.tolerance,
                 max_iterations: self.max_iterations,
+                preconditioner: self.preconditioner,
             };
             let ps = self
                 .pressure

@@ -1,8 +1,11 @@
 //! Pressure projection: free surface by the ghost-fluid method (Gibou et al. 2002; Enright et al.
-//! 2003), solids by open face fractions (Batty et al. 2007), solved by PCG with a MIC(0)
-//! preconditioner (Bridson, "Fluid Simulation for Computer Graphics", ch. 5).
+//! 2003), solids by open face fractions (Batty et al. 2007), solved by PCG with a multigrid
+//! V-cycle as preconditioner (McAdams et al. 2010, `multigrid.rs`) or MIC(0) (Bridson, "Fluid
+//! Simulation for Computer Graphics", ch. 5).
 
 use super::grid::{Dims, Mac};
+use super::multigrid::{fine_kinds, FineSystem, Multigrid};
+use crate::desc::PressurePreconditioner;
 use crate::par::Exec;
 
 const NONE: u32 = u32::MAX;
@@ -40,6 +43,7 @@ pub struct Projection<'a> {
     pub density: f32,
     pub tolerance: f64,
     pub max_iterations: u32,
+    pub preconditioner: PressurePreconditioner,
 }
 
 /// Reusable buffers and the last pressure (Pa, per cell), kept for warm starts.
@@ -57,6 +61,7 @@ pub struct PressureSolver {
     lcoef: Vec<[f64; 3]>,
     /// ahi * precon(row), for the backward sweep.
     ucoef: Vec<[f64; 3]>,
+    mg: Multigrid,
 }
 
 #[inline]
@@ -112,13 +117,36 @@ impl PressureSolver {
         if self.pressure.len() != ncell {
             self.pressure = vec![0.0; ncell];
         }
-        // Compact unknowns in lexicographic order.
+        // Compact unknowns in lexicographic order (MIC(0)), or red (i + j + k even) then black,
+        // each lexicographic (multigrid: each colour is updated from the other alone).
+        let mg = pr.preconditioner == PressurePreconditioner::Multigrid;
         let mut compact = vec![NONE; ncell];
         self.cells.clear();
-        for (c, &f) in pr.fluid.iter().enumerate() {
-            if f {
-                compact[c] = self.cells.len() as u32;
-                self.cells.push(c as u32);
+        let mut nred = 0;
+        if mg {
+            let [nx, ny, nz] = dims.n;
+            for parity in 0..2 {
+                for k in 0..nz {
+                    for j in 0..ny {
+                        let row = nx * (j + ny * k);
+                        for i in ((j + k + parity) & 1..nx).step_by(2) {
+                            if pr.fluid[row + i] {
+                                compact[row + i] = self.cells.len() as u32;
+                                self.cells.push((row + i) as u32);
+                            }
+                        }
+                    }
+                }
+                if parity == 0 {
+                    nred = self.cells.len();
+                }
+            }
+        } else {
+            for (c, &f) in pr.fluid.iter().enumerate() {
+                if f {
+                    compact[c] = self.cells.len() as u32;
+                    self.cells.push(c as u32);
+                }
             }
         }
         let n = self.cells.len();
@@ -195,7 +223,26 @@ impl PressureSolver {
                 };
             }
         }
-        self.build_mic();
+        let mut mgrid = std::mem::take(&mut self.mg);
+        if mg {
+            mgrid.build(
+                exec,
+                FineSystem {
+                    n: dims.n,
+                    nred,
+                    cells: &self.cells,
+                    compact: &compact,
+                    diag: &self.diag,
+                    lo: &self.lo,
+                    hi: &self.hi,
+                    alo: &self.alo,
+                    ahi: &self.ahi,
+                    kind: fine_kinds(exec, dims.n, &compact, pr.open),
+                },
+            );
+        } else {
+            self.build_mic();
+        }
 
         // Warm start from the last pressure, in solve units x = p dt / (rho dx).
         let to_x = (pr.dt / (pr.density * dims.dx)) as f64;
@@ -211,7 +258,14 @@ impl PressureSolver {
                 }
             })
             .collect();
-        let stats = self.pcg(exec, &b, &mut x, pr.tolerance, pr.max_iterations);
+        let stats = if mg {
+            let mut pre = |r: &[f64], z: &mut [f64]| mgrid.apply(exec, r, z);
+            self.pcg(exec, &b, &mut x, pr.tolerance, pr.max_iterations, &mut pre)
+        } else {
+            let mut pre = |r: &[f64], z: &mut [f64]| self.apply_precon(r, z);
+            self.pcg(exec, &b, &mut x, pr.tolerance, pr.max_iterations, &mut pre)
+        };
+        self.mg = mgrid;
 
         // Pressure for the next warm start.
         self.pressure.iter_mut().for_each(|p| *p = 0.0);
@@ -370,7 +424,15 @@ impl PressureSolver {
         });
     }
 
-    fn pcg(&self, exec: &Exec, b: &[f64], x: &mut [f64], tol: f64, max_iter: u32) -> SolveStats {
+    fn pcg(
+        &self,
+        exec: &Exec,
+        b: &[f64],
+        x: &mut [f64],
+        tol: f64,
+        max_iter: u32,
+        precon: &mut dyn FnMut(&[f64], &mut [f64]),
+    ) -> SolveStats {
         let n = b.len();
         let dot = |a: &[f64], c: &[f64]| -> f64 {
             exec.map_ranges(n, VCHUNK, |r| r.map(|i| a[i] * c[i]).sum::<f64>())
@@ -406,7 +468,7 @@ impl PressureSolver {
             return stats;
         }
         let mut z = vec![0.0f64; n];
-        self.apply_precon(&r, &mut z);
+        precon(&r, &mut z);
         let mut s = z.clone();
         let mut sigma = dot(&z, &r);
         let mut t = vec![0.0f64; n];
@@ -430,7 +492,7 @@ impl PressureSolver {
                 stats.converged = true;
                 break;
             }
-            self.apply_precon(&r, &mut z);
+            precon(&r, &mut z);
             let sigma_new = dot(&z, &r);
             let beta = sigma_new / sigma;
             let zr = &z;
@@ -443,5 +505,205 @@ impl PressureSolver {
         }
         stats.residual = rn;
         stats
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::math::rng::{hash4, unit};
+    use crate::math::Vec3;
+
+    /// A dam-break state on an n[0] x n[1] x n[2] grid: a column, a floor pool, a falling blob,
+    /// a solid block (one face half open), a noisy velocity with a gravity impulse.
+    struct State {
+        dims: Dims,
+        fluid: Vec<bool>,
+        phi: Vec<f32>,
+        open: [Vec<f32>; 3],
+        solid_vel: Mac,
+        u: Mac,
+    }
+
+    fn state(n: [usize; 3]) -> State {
+        let dims = Dims::new(n, 1.0 / n[1] as f32, Vec3::zeros());
+        let f = |v: usize, s: f32| v as f32 * s;
+        let solid = |i: usize, j: usize, k: usize| {
+            i >= n[0] * 5 / 8 && i < n[0] * 3 / 4 && j < n[1] / 4 && k >= n[2] / 4 && k < n[2] / 2
+        };
+        let sdf = |i: usize, j: usize, k: usize| -> f32 {
+            let p = [i as f32 + 0.5, j as f32 + 0.5, k as f32 + 0.5];
+            let column = (p[0] - f(n[0], 0.3)).max(p[1] - f(n[1], 0.7));
+            let floor = p[1] - f(n[1], 0.12);
+            let c = [f(n[0], 0.7), f(n[1], 0.6), f(n[2], 0.5)];
+            let r = f(n[1], 0.12);
+            let blob =
+                ((p[0] - c[0]).powi(2) + (p[1] - c[1]).powi(2) + (p[2] - c[2]).powi(2)).sqrt() - r;
+            column.min(floor).min(blob)
+        };
+        let cells = dims.cells();
+        let mut fluid = vec![false; cells];
+        let mut phi = vec![0.0f32; cells];
+        for c in 0..cells {
+            let [i, j, k] = dims.ijk(c);
+            phi[c] = sdf(i, j, k) * dims.dx;
+            fluid[c] = phi[c] < 0.0 && !solid(i, j, k);
+        }
+        let mut open = [0, 1, 2].map(|a| vec![1.0f32; dims.faces(a)]);
+        let mut u = Mac::new(dims);
+        for a in 0..3 {
+            let fnn = dims.face_n(a);
+            for k in 0..fnn[2] {
+                for j in 0..fnn[1] {
+                    for i in 0..fnn[0] {
+                        let fi = i + fnn[0] * (j + fnn[1] * k);
+                        let ijk = [i, j, k];
+                        let mut lo = ijk;
+                        let wall = ijk[a] == 0 || ijk[a] == n[a];
+                        if !wall {
+                            lo[a] -= 1;
+                        }
+                        if wall || solid(i, j, k) && ijk[a] < n[a] || solid(lo[0], lo[1], lo[2]) {
+                            open[a][fi] = 0.0;
+                        }
+                        let h = hash4(7, a as u64, fi as u64, 1);
+                        let p = [i as f32, j as f32, k as f32].map(|v| v * dims.dx);
+                        u.c[a][fi] = (3.0 * p[(a + 1) % 3]).sin() * (2.0 * p[(a + 2) % 3]).cos()
+                            + 0.2 * (unit(h) - 0.5)
+                            - if a == 1 { 0.05 } else { 0.0 };
+                    }
+                }
+            }
+        }
+        // One face of the block half open.
+        let (i, j, k) = (n[0] * 5 / 8, n[1] / 8, n[2] * 3 / 8);
+        open[0][i + (n[0] + 1) * (j + n[1] * k)] = 0.5;
+        State {
+            dims,
+            fluid,
+            phi,
+            open,
+            solid_vel: Mac::new(dims),
+            u,
+        }
+    }
+
+    /// Projects `s.u` (a copy) with `pre`; returns the stats, the relative divergence
+    /// (max |div u| dx / max |u| over liquid cells) and the pressure.
+    fn project(
+        s: &State,
+        pre: PressurePreconditioner,
+        workers: u32,
+    ) -> (SolveStats, f64, Vec<f32>, Mac) {
+        let exec = Exec::new(workers).unwrap();
+        let mut solver = PressureSolver::default();
+        let mut u = Mac {
+            dims: s.dims,
+            c: s.u.c.clone(),
+        };
+        let mut valid = [0, 1, 2].map(|a| vec![0u8; s.dims.faces(a)]);
+        let pr = Projection {
+            dims: &s.dims,
+            fluid: &s.fluid,
+            liquid_phi: &s.phi,
+            open: &s.open,
+            solid_vel: &s.solid_vel,
+            dt: 0.01,
+            density: 1000.0,
+            tolerance: 1e-6,
+            max_iterations: 1000,
+            preconditioner: pre,
+        };
+        let st = solver.project(&exec, &pr, &mut u, &mut valid);
+        let (mut dmax, mut umax) = (0.0f64, 0.0f64);
+        for c in 0..s.dims.cells() {
+            if s.fluid[c] {
+                let [i, j, k] = s.dims.ijk(c);
+                dmax = dmax.max(outflow(&s.dims, &u, &s.open, &s.solid_vel, i, j, k).abs());
+            }
+        }
+        for a in 0..3 {
+            umax = u.c[a].iter().fold(umax, |m, v| m.max(v.abs() as f64));
+        }
+        (st, dmax / umax, solver.pressure.clone(), u)
+    }
+
+    #[test]
+    fn multigrid_projects_like_mic0() {
+        let s = state([64, 32, 32]);
+        let (sm, dm, pm, _) = project(&s, PressurePreconditioner::Mic0, 2);
+        let (sg, dg, pg, _) = project(&s, PressurePreconditioner::Multigrid, 2);
+        println!(
+            "MIC(0): {} iterations, div {dm:e}; multigrid: {} iterations, div {dg:e}",
+            sm.iterations, sg.iterations
+        );
+        assert!(sm.converged && sg.converged, "{sm:?} {sg:?}");
+        assert!(dm < 1e-4 && dg < 1e-4, "divergence {dm:e} {dg:e}");
+        assert!((dm - dg).abs() < 1e-4);
+        // The same pressure, to the solve's tolerance.
+        let pmax = pm.iter().fold(0.0f32, |m, v| m.max(v.abs()));
+        let diff = pm
+            .iter()
+            .zip(&pg)
+            .fold(0.0f32, |m, (a, b)| m.max((a - b).abs()));
+        assert!(diff < 1e-3 * pmax, "pressure differs by {diff} of {pmax}");
+        assert!(sg.iterations < sm.iterations);
+    }
+
+    #[test]
+    fn multigrid_iterations_barely_grow_with_the_grid() {
+        let mut its = Vec::new();
+        for n in [32usize, 64, 128] {
+            let (st, div, _, _) = project(&state([n, n, n]), PressurePreconditioner::Multigrid, 2);
+            println!(
+                "{n}^3: {} unknowns, {} iterations, div {div:e}",
+                st.unknowns, st.iterations
+            );
+            assert!(st.converged && div < 1e-4);
+            its.push(st.iterations);
+        }
+        assert!(its[2] <= 20, "{its:?}");
+        assert!(
+            its[2] as f64 <= 1.5 * its[1] as f64,
+            "64^3 -> 128^3: {its:?}"
+        );
+    }
+
+    #[test]
+    #[ignore = "timing: cargo test --release --lib profile_solve -- --ignored --nocapture"]
+    fn profile_solve() {
+        let s = state([128, 64, 64]);
+        for workers in [1, 2] {
+            for pre in [
+                PressurePreconditioner::Mic0,
+                PressurePreconditioner::Multigrid,
+            ] {
+                if std::env::var("SPUME_ONLY").is_ok_and(|v| v != format!("{pre:?}")) {
+                    continue;
+                }
+                let mut best = f64::MAX;
+                let mut its = 0;
+                for _ in 0..5 {
+                    let t = std::time::Instant::now();
+                    let (st, ..) = project(&s, pre, workers);
+                    best = best.min(t.elapsed().as_secs_f64() * 1e3);
+                    its = st.iterations;
+                }
+                println!("{pre:?}, {workers} workers: {its} its, best {best:.1} ms");
+            }
+        }
+    }
+
+    #[test]
+    fn multigrid_is_identical_for_one_and_two_workers() {
+        let s = state([48, 24, 20]);
+        let (s1, _, p1, u1) = project(&s, PressurePreconditioner::Multigrid, 1);
+        let (s2, _, p2, u2) = project(&s, PressurePreconditioner::Multigrid, 2);
+        assert_eq!(s1, s2);
+        let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&p1), bits(&p2));
+        for a in 0..3 {
+            assert_eq!(bits(&u1.c[a]), bits(&u2.c[a]));
+        }
     }
 }

@@ -52,6 +52,8 @@ TRANSFER_FLIP_PIC = 0
 TRANSFER_APIC = 1
 WATER_SOURCE_SIMULATED = 0
 WATER_SOURCE_HOST = 1
+PRESSURE_PRECONDITIONER_MULTIGRID = 0
+PRESSURE_PRECONDITIONER_MIC0 = 1
 EMITTER_SHAPE_BOX = 0
 EMITTER_SHAPE_SPHERE = 1
 EMITTER_SHAPE_CYLINDER = 2
@@ -128,7 +130,7 @@ class SimDesc(_Struct):
         ("momentum_gain", _flt), ("max_screen_density", _u32), ("spray_drag", _flt),
         ("bubble_buoyancy", _flt), ("bubble_drag", _flt), ("cohesion", _flt),
         ("angular_support", _flt), ("angular_velocity_limit", _flt), ("compare_baseline", _u32),
-        ("metrics", _u32), ("water_source", _u32),
+        ("metrics", _u32), ("water_source", _u32), ("pressure_preconditioner", _u32),
     ]
 
 
@@ -247,7 +249,7 @@ _HEADER_DECLS = {
         float foam_lifetime; float momentum_gain; uint32_t max_screen_density;
         float spray_drag; float bubble_buoyancy; float bubble_drag; float cohesion;
         float angular_support; float angular_velocity_limit; uint32_t compare_baseline;
-        uint32_t metrics; uint32_t water_source;""",
+        uint32_t metrics; uint32_t water_source; uint32_t pressure_preconditioner;""",
     "SpumeEmitterDesc": """size_t struct_size; uint32_t shape; float half_extents[3];
         float radius; float half_height; float transform[16]; uint32_t matrix_layout;
         float velocity[3]; float rate; uint32_t enabled;""",
@@ -498,6 +500,8 @@ _NAMED = {
     "kind": {"vortex": FORCE_FIELD_VORTEX, "attractor": FORCE_FIELD_ATTRACTOR},
     "transfer": {"flip_pic": TRANSFER_FLIP_PIC, "apic": TRANSFER_APIC},
     "water_source": {"simulated": WATER_SOURCE_SIMULATED, "host": WATER_SOURCE_HOST},
+    "pressure_preconditioner": {"multigrid": PRESSURE_PRECONDITIONER_MULTIGRID,
+                                "mic0": PRESSURE_PRECONDITIONER_MIC0},
 }
 
 
