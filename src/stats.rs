@@ -38,6 +38,25 @@ pub const STAGES: [Stage; 15] = [
     ("angular (Eq. 11-15)", |s| s.foam.timings.angular_ms),
 ];
 
+/// The stages' names in `spume bench --json`, in the order of `STAGES`.
+pub const STAGE_KEYS: [&str; 15] = [
+    "water_step",
+    "sort",
+    "p2g",
+    "pressure",
+    "extrapolation",
+    "advection",
+    "solids",
+    "sources",
+    "foam_maps",
+    "foam_curvature",
+    "foam_candidates",
+    "foam_spawn",
+    "foam_advection",
+    "foam_dissolution",
+    "angular",
+];
+
 /// Median milliseconds of every stage over `steps`.
 pub fn stage_medians(steps: &[StepStats]) -> Vec<(&'static str, f64)> {
     STAGES

@@ -1,6 +1,6 @@
 //! The `spume` command line as a new user meets it: `--help`/`-h` on the command and on every
 //! subcommand, `--version`, misspelt flags answered with the near one, usage errors with exit
-//! code 2. Nothing here runs a simulation.
+//! code 2. Only `bench --json` runs a simulation (DB128 at its tiny size, 10 steps).
 
 use std::process::{Command, Output};
 
@@ -234,4 +234,71 @@ fn colour_modes_ignore_case_and_flags_may_repeat() {
         e.starts_with("spume: ") && e.contains("no-such-scene"),
         "{e}"
     );
+}
+
+#[test]
+fn bench_json_prints_one_object_per_configuration() {
+    let o = spume(&[
+        "bench",
+        "--preset",
+        "db128",
+        "--tiny",
+        "--steps",
+        "10",
+        "--threads",
+        "1,2",
+        "--preconditioner",
+        "multigrid,mic0",
+        "--json",
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", show(&o));
+    let out = String::from_utf8(o.stdout).unwrap();
+    let runs: Vec<serde_json::Value> = out
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap_or_else(|e| panic!("{e}: {l}")))
+        .collect();
+    // workers x preconditioner, in that order.
+    assert_eq!(runs.len(), 4, "{out}");
+    let want = [(1, "multigrid"), (1, "mic0"), (2, "multigrid"), (2, "mic0")];
+    for (r, (workers, pre)) in runs.iter().zip(want) {
+        assert_eq!(r["preset"], "db128", "{r}");
+        assert_eq!(r["size"], "tiny", "{r}");
+        assert_eq!(r["grid"], serde_json::json!([16, 8, 8]), "{r}");
+        assert_eq!(r["workers"], workers, "{r}");
+        assert_eq!(r["preconditioner"], pre, "{r}");
+        assert_eq!(
+            (r["steps"].as_u64(), r["timed_steps"].as_u64()),
+            (Some(10), Some(5))
+        );
+        assert!(r["median_s_per_step"].as_f64().unwrap() > 0.0, "{r}");
+        let stages = r["stages_s"].as_object().unwrap();
+        for key in [
+            "water_step",
+            "p2g",
+            "pressure",
+            "advection",
+            "foam_maps",
+            "angular",
+        ] {
+            assert!(stages[key].as_f64().unwrap() >= 0.0, "{key}: {r}");
+        }
+        assert!(r["pressure_iterations"].as_f64().unwrap() >= 1.0, "{r}");
+        assert!(r["particles"].as_u64().unwrap() > 500, "{r}");
+        assert!(r["foam"].is_u64(), "{r}");
+        assert!(
+            r["peak_rss_mb"].is_number() || r["peak_rss_mb"].is_null(),
+            "{r}"
+        );
+    }
+    // Deterministic: the worker count changes nothing but the times.
+    for (a, b) in [(0, 2), (1, 3)] {
+        for key in [
+            "pressure_iterations",
+            "pressure_iterations_max",
+            "particles",
+            "foam",
+        ] {
+            assert_eq!(runs[a][key], runs[b][key], "{key}");
+        }
+    }
 }

@@ -9,7 +9,7 @@ use spume::render::animation::Animation;
 use spume::render::preview::{render_frame, with_viewport, ColorMode, FrameStyle, Image};
 use spume::scene::{presets, Scene};
 use spume::screen::MapKind;
-use spume::{Error, Simulation, StepStats};
+use spume::{Error, PressurePreconditioner, Simulation, StepStats};
 use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -70,8 +70,12 @@ like run (--ply/--png choose; not the water, which is yours).";
 
 const BENCH_HELP: &str = "\
 bench runs DB128 and one preset (default tornado at preview) for --steps steps and prints the
-median seconds per step and per stage over all but the first 5 steps, the foam count and the
-peak RSS.
+median seconds per step and per stage over all but the first 5 steps, the median pressure
+iterations, the foam count and the peak RSS. --threads 1,2 and --preconditioner mic0,multigrid
+time every combination in one run. --json prints one JSON object per configuration and line
+instead: preset, size, grid, workers, preconditioner, dt, steps, timed_steps, median_s_per_step,
+stages_s (per-stage medians, s), pressure_iterations (median a step) and pressure_iterations_max,
+particles and foam (at the end), peak_rss_mb (during that configuration, on Linux).
 bench --host-water times the foam alone on water handed over as a host would (Eq. 17's wave
 in a 2 x 0.25 x 1 m tank, 130 k particles), at 400x300 and 800x600 unless --viewport.";
 
@@ -179,14 +183,26 @@ struct BenchArgs {
     /// Steps to time (the first 5 are not counted)
     #[arg(long, value_name = "N", default_value_t = 60)]
     steps: usize,
-    /// Worker threads
-    #[arg(long, value_name = "N", default_value_t = 2)]
-    threads: u32,
-    /// The preset timed after DB128
+    /// Worker threads; a list (1,2) times each
+    #[arg(long, value_name = "N[,N]", default_value = "2", value_delimiter = ',')]
+    threads: Vec<u32>,
+    /// The preset timed after DB128 (db128: DB128 alone, at --size if given)
     #[arg(long, value_name = "NAME", default_value = "tornado")]
     preset: String,
     #[command(flatten)]
     size: SizeArgs,
+    /// Pressure preconditioner: multigrid, mic0; a list times each [default: the scene's]
+    #[arg(
+        long,
+        value_name = "P[,P]",
+        value_delimiter = ',',
+        ignore_case = true,
+        conflicts_with = "host_water"
+    )]
+    preconditioner: Vec<Precon>,
+    /// One JSON object per configuration, one per line, and nothing else on stdout
+    #[arg(long)]
+    json: bool,
     /// Time the foam alone, on host-fed water (Eq. 17's wave in a tank)
     #[arg(long, conflicts_with_all = ["preset", "size_choice"])]
     host_water: bool,
@@ -201,6 +217,22 @@ struct BenchArgs {
     /// One camera size, with --host-water [default: 400x300 and 800x600]
     #[arg(long, value_name = "WxH", value_parser = viewport_arg, requires = "host_water")]
     viewport: Option<[u32; 2]>,
+}
+
+/// `--preconditioner`: the pressure PCG's preconditioner.
+#[derive(Clone, Copy, ValueEnum)]
+enum Precon {
+    Multigrid,
+    Mic0,
+}
+
+impl From<Precon> for PressurePreconditioner {
+    fn from(p: Precon) -> Self {
+        match p {
+            Precon::Multigrid => PressurePreconditioner::Multigrid,
+            Precon::Mic0 => PressurePreconditioner::Mic0,
+        }
+    }
 }
 
 #[derive(Args)]
@@ -812,58 +844,214 @@ fn stats_line(
     )
 }
 
+/// A JSON number (null when not finite).
+fn jnum(v: f64) -> String {
+    if v.is_finite() {
+        format!("{v}")
+    } else {
+        "null".into()
+    }
+}
+
+/// Seconds in JSON, to the microsecond.
+fn jsec(v: f64) -> String {
+    if v.is_finite() {
+        format!("{v:.6}")
+    } else {
+        "null".into()
+    }
+}
+
+fn precon_name(p: PressurePreconditioner) -> &'static str {
+    match p {
+        PressurePreconditioner::Multigrid => "multigrid",
+        PressurePreconditioner::Mic0 => "mic0",
+    }
+}
+
+/// Lets the next `peak_rss_mb` measure from now (Linux: resets VmHWM; elsewhere a no-op).
+fn reset_peak_rss() {
+    let _ = std::fs::write("/proc/self/clear_refs", "5");
+}
+
+/// One configuration's timings: steps (all), wall seconds per step, and what it ran.
+struct BenchRun<'a> {
+    preset: &'a str,
+    size: String,
+    grid: [usize; 3],
+    workers: u32,
+    preconditioner: Option<PressurePreconditioner>,
+    dt: f32,
+    rows: Vec<StepStats>,
+    walls: Vec<f64>,
+    /// Extra per-step seconds to report (name, seconds per step).
+    extra: Vec<(&'static str, Vec<f64>)>,
+    particles: usize,
+    foam: usize,
+    peak_rss_mb: f64,
+}
+
+impl BenchRun<'_> {
+    /// `spume bench --json`: one line.
+    fn json(&self) -> String {
+        use spume::stats::{median, stage_medians, STAGE_KEYS};
+        let timed = &self.rows[5..];
+        let stages: Vec<String> = stage_medians(timed)
+            .into_iter()
+            .zip(STAGE_KEYS)
+            .map(|((_, ms), key)| format!("\"{key}\":{}", jsec(ms / 1e3)))
+            .chain(
+                self.extra
+                    .iter()
+                    .map(|(k, v)| format!("\"{k}\":{}", jsec(median(v[5..].to_vec())))),
+            )
+            .collect();
+        let its: Vec<f64> = timed
+            .iter()
+            .map(|s| s.water.pressure_iterations as f64)
+            .collect();
+        format!(
+            "{{\"preset\":\"{}\",\"size\":\"{}\",\"grid\":[{},{},{}],\"workers\":{},\"preconditioner\":{},\"dt\":{},\"steps\":{},\"timed_steps\":{},\"median_s_per_step\":{},\"stages_s\":{{{}}},\"pressure_iterations\":{},\"pressure_iterations_max\":{},\"particles\":{},\"foam\":{},\"peak_rss_mb\":{}}}",
+            self.preset,
+            self.size,
+            self.grid[0],
+            self.grid[1],
+            self.grid[2],
+            self.workers,
+            self.preconditioner
+                .map_or("null".into(), |p| format!("\"{}\"", precon_name(p))),
+            self.dt,
+            self.rows.len(),
+            timed.len(),
+            jsec(median(self.walls[5..].to_vec())),
+            stages.join(","),
+            jnum(median(its.clone())),
+            its.iter().fold(0.0f64, |m, &v| m.max(v)),
+            self.particles,
+            self.foam,
+            jnum((self.peak_rss_mb * 10.0).round() / 10.0),
+        )
+    }
+
+    /// The human-readable table.
+    fn print(&self) {
+        use spume::stats::{median, stage_medians};
+        let timed = &self.rows[5..];
+        println!(
+            "  median s/step            {:.4}",
+            median(self.walls[5..].to_vec())
+        );
+        for (stage, ms) in stage_medians(timed) {
+            println!("  {stage:<25}{:.4}", ms / 1e3);
+        }
+        for (k, v) in &self.extra {
+            println!("  {k:<25}{:.4}", median(v[5..].to_vec()));
+        }
+        println!(
+            "  pressure iterations      {} (median a step, {})",
+            median(
+                timed
+                    .iter()
+                    .map(|s| s.water.pressure_iterations as f64)
+                    .collect()
+            ),
+            self.preconditioner.map_or("no solve", precon_name)
+        );
+        println!(
+            "  foam particles at the end {}, peak RSS {:.0} MB\n",
+            self.foam, self.peak_rss_mb
+        );
+    }
+}
+
 fn bench(a: BenchArgs) -> Result<i32, String> {
     let steps = a.steps;
+    if a.threads.is_empty() {
+        return Err("--threads needs at least one worker count".into());
+    }
     if a.host_water {
-        return host_bench(steps, a.threads, a.particles, a.viewport);
+        return host_bench(steps, &a.threads, a.particles, a.viewport, a.json);
     }
     let preset = a.preset;
-    // --size base: the preset's own values.
-    let size = a.size.name().unwrap_or_else(|| "preview".into());
+    // --size base: the preset's own values. DB128 runs at its base size unless it is the preset
+    // and a size is given.
+    let asked = a.size.name();
+    let size = asked.clone().unwrap_or_else(|| "preview".into());
     let size = (size != "base").then_some(size);
-    let threads = Some(a.threads);
     if steps < 10 {
         return Err("--steps must be at least 10 (the first 5 are not timed)".into());
     }
     if steps > 100_000 {
         return Err("--steps must be at most 100000".into());
     }
-    let mut runs = vec![("db128", None)];
+    let mut runs = vec![(
+        "db128",
+        if preset == "db128" {
+            asked.filter(|s| s != "base")
+        } else {
+            None
+        },
+    )];
     if preset != "db128" {
-        runs.push((preset.as_str(), size.as_deref()));
+        runs.push((preset.as_str(), size));
     }
-    for (name, sz) in runs {
-        let scene = Scene::load(name).map_err(e2s)?;
-        let built = scene.build_with(sz, threads, false).map_err(e2s)?;
-        let mut sim = built.sim;
-        let dt = built.run.dt;
-        println!(
-            "{name} ({}): grid {:?}, {} water particles, {} workers, dt {dt} s, {steps} steps",
-            sz.unwrap_or("base"),
-            sim.resolution(),
-            sim.water_count(),
-            sim.worker_count()
-        );
-        let mut rows = Vec::with_capacity(steps);
-        let mut walls = Vec::with_capacity(steps);
-        for _ in 0..steps {
-            let t = Instant::now();
-            rows.push(*sim.step(dt).map_err(e2s)?);
-            walls.push(t.elapsed().as_secs_f64());
+    let precons: Vec<Option<PressurePreconditioner>> = if a.preconditioner.is_empty() {
+        vec![None]
+    } else {
+        a.preconditioner.iter().map(|&p| Some(p.into())).collect()
+    };
+    for (name, sz) in &runs {
+        for &threads in &a.threads {
+            for &pre in &precons {
+                let mut scene = Scene::load(name).map_err(e2s)?;
+                if let Some(p) = pre {
+                    scene.set_pressure_preconditioner(p);
+                }
+                reset_peak_rss();
+                let built = scene
+                    .build_with(sz.as_deref(), Some(threads), false)
+                    .map_err(e2s)?;
+                let mut sim = built.sim;
+                let dt = built.run.dt;
+                let pre = sim.desc().pressure_preconditioner;
+                if !a.json {
+                    println!(
+                        "{name} ({}): grid {:?}, {} water particles, {} workers, {} preconditioner, dt {dt} s, {steps} steps",
+                        sz.as_deref().unwrap_or("base"),
+                        sim.resolution(),
+                        sim.water_count(),
+                        sim.worker_count(),
+                        precon_name(pre),
+                    );
+                }
+                let mut rows = Vec::with_capacity(steps);
+                let mut walls = Vec::with_capacity(steps);
+                for _ in 0..steps {
+                    let t = Instant::now();
+                    rows.push(*sim.step(dt).map_err(e2s)?);
+                    walls.push(t.elapsed().as_secs_f64());
+                }
+                let run = BenchRun {
+                    preset: name,
+                    size: sz.clone().unwrap_or_else(|| "base".into()),
+                    grid: sim.resolution(),
+                    workers: sim.worker_count() as u32,
+                    preconditioner: Some(pre),
+                    dt,
+                    particles: sim.water_count(),
+                    foam: sim.foam().len(),
+                    rows,
+                    walls,
+                    extra: Vec::new(),
+                    peak_rss_mb: spume::stats::peak_rss_mb(),
+                };
+                if a.json {
+                    println!("{}", run.json());
+                } else {
+                    run.print();
+                }
+            }
         }
-        let timed = &rows[5..];
-        println!(
-            "  median s/step            {:.4}",
-            spume::stats::median(walls[5..].to_vec())
-        );
-        for (stage, ms) in spume::stats::stage_medians(timed) {
-            println!("  {stage:<25}{:.4}", ms / 1e3);
-        }
-        println!(
-            "  foam particles at the end {}, peak RSS {:.0} MB\n",
-            sim.foam().len(),
-            spume::stats::peak_rss_mb()
-        );
     }
     Ok(0)
 }
@@ -871,9 +1059,10 @@ fn bench(a: BenchArgs) -> Result<i32, String> {
 /// `spume bench --host-water`: the foam pipeline alone on host-fed water (Eq. 17's wave in 3D).
 fn host_bench(
     steps: usize,
-    threads: u32,
+    threads: &[u32],
     n: usize,
     viewport: Option<[u32; 2]>,
+    json: bool,
 ) -> Result<i32, String> {
     use spume::math::camera::{look_at, Camera};
     use spume::validation::WaveTank;
@@ -890,70 +1079,80 @@ fn host_bench(
     }
     let tank = WaveTank::demo();
     let dt = 1.0 / 60.0;
-    for vp in viewports {
-        let mut sim = Simulation::new(SimDesc {
-            domain_max: [2.0, 0.5, 1.0],
-            cell_size: 1.0 / 32.0,
-            worker_count: threads,
-            water_source: WaterSource::Host,
-            max_water_particles: n as u32 * 2,
-            ..Default::default()
-        })
-        .map_err(e2s)?;
-        let cam = look_at(
-            [1.0, 0.9, 2.4].into(),
-            [1.0, 0.15, 0.5].into(),
-            spume::math::Vec3::y(),
-            45f32.to_radians(),
-            0.05,
-            10.0,
-            vp,
-        )
-        .and_then(Camera::new)
-        .map_err(e2s)?;
-        sim.set_camera(cam);
-        let (x, _) = tank.particles(n, 0.0);
-        let ids: Vec<u64> = (0..x.len() as u64).collect();
-        println!(
-            "host water: {} particles (Eq. 17 wave, 2 x 0.25 x 1 m), grid {:?}, camera {}x{}, {} workers, dt {dt:.4} s, {steps} steps",
-            x.len(),
-            sim.resolution(),
-            vp[0],
-            vp[1],
-            sim.worker_count()
-        );
-        let mut rows = Vec::with_capacity(steps);
-        let mut walls = Vec::with_capacity(steps);
-        let mut feeds = Vec::with_capacity(steps);
-        for i in 0..steps {
-            let (x, v) = tank.particles(n, (i + 1) as f32 * dt);
-            let t = Instant::now();
-            sim.set_water_particles(&WaterInput {
-                positions: &x,
-                velocities: &v,
-                ids: Some(&ids),
+    for &threads in threads {
+        for &vp in &viewports {
+            reset_peak_rss();
+            let mut sim = Simulation::new(SimDesc {
+                domain_max: [2.0, 0.5, 1.0],
+                cell_size: 1.0 / 32.0,
+                worker_count: threads,
+                water_source: WaterSource::Host,
+                max_water_particles: n as u32 * 2,
                 ..Default::default()
             })
             .map_err(e2s)?;
-            let fed = t.elapsed().as_secs_f64();
-            rows.push(*sim.step(dt).map_err(e2s)?);
-            walls.push(t.elapsed().as_secs_f64());
-            feeds.push(fed);
-        }
-        let timed = &rows[5..];
-        let med = |v: &[f64]| spume::stats::median(v[5..].to_vec()) * 1e3;
-        println!("  median ms/frame (set + step)  {:.2}", med(&walls));
-        println!("  set_water_particles           {:.2}", med(&feeds));
-        for (stage, ms) in spume::stats::stage_medians(timed) {
-            if ms > 0.0 {
-                println!("  {stage:<30}{ms:.2}");
+            let cam = look_at(
+                [1.0, 0.9, 2.4].into(),
+                [1.0, 0.15, 0.5].into(),
+                spume::math::Vec3::y(),
+                45f32.to_radians(),
+                0.05,
+                10.0,
+                vp,
+            )
+            .and_then(Camera::new)
+            .map_err(e2s)?;
+            sim.set_camera(cam);
+            let (x, _) = tank.particles(n, 0.0);
+            let ids: Vec<u64> = (0..x.len() as u64).collect();
+            if !json {
+                println!(
+                    "host water: {} particles (Eq. 17 wave, 2 x 0.25 x 1 m), grid {:?}, camera {}x{}, {} workers, dt {dt:.4} s, {steps} steps",
+                    x.len(),
+                    sim.resolution(),
+                    vp[0],
+                    vp[1],
+                    sim.worker_count()
+                );
+            }
+            let mut rows = Vec::with_capacity(steps);
+            let mut walls = Vec::with_capacity(steps);
+            let mut feeds = Vec::with_capacity(steps);
+            for i in 0..steps {
+                let (x, v) = tank.particles(n, (i + 1) as f32 * dt);
+                let t = Instant::now();
+                sim.set_water_particles(&WaterInput {
+                    positions: &x,
+                    velocities: &v,
+                    ids: Some(&ids),
+                    ..Default::default()
+                })
+                .map_err(e2s)?;
+                let fed = t.elapsed().as_secs_f64();
+                rows.push(*sim.step(dt).map_err(e2s)?);
+                walls.push(t.elapsed().as_secs_f64());
+                feeds.push(fed);
+            }
+            let run = BenchRun {
+                preset: "host-water",
+                size: format!("{}x{}", vp[0], vp[1]),
+                grid: sim.resolution(),
+                workers: sim.worker_count() as u32,
+                preconditioner: None,
+                dt,
+                particles: x.len(),
+                foam: sim.foam().len(),
+                rows,
+                walls,
+                extra: vec![("set_water_particles", feeds)],
+                peak_rss_mb: spume::stats::peak_rss_mb(),
+            };
+            if json {
+                println!("{}", run.json());
+            } else {
+                run.print();
             }
         }
-        println!(
-            "  foam particles at the end {}, peak RSS {:.0} MB\n",
-            sim.foam().len(),
-            spume::stats::peak_rss_mb()
-        );
     }
     Ok(0)
 }
