@@ -152,6 +152,56 @@ impl Exec {
         }
     }
 
+    /// Like `chunks_mut2`, returning `f`'s result per chunk, in chunk order.
+    pub fn map_chunks_mut2<A: Send, B: Send, R: Send>(
+        &self,
+        a: &mut [A],
+        b: &mut [B],
+        chunk: usize,
+        f: impl Fn(usize, &mut [A], &mut [B]) -> R + Sync + Send,
+    ) -> Vec<R> {
+        debug_assert_eq!(a.len(), b.len());
+        let chunk = chunk.max(1);
+        match &self.pool {
+            Some(p) => p.install(|| {
+                a.par_chunks_mut(chunk)
+                    .zip(b.par_chunks_mut(chunk))
+                    .enumerate()
+                    .map(|(i, (x, y))| f(i * chunk, x, y))
+                    .collect()
+            }),
+            None => a
+                .chunks_mut(chunk)
+                .zip(b.chunks_mut(chunk))
+                .enumerate()
+                .map(|(i, (x, y))| f(i * chunk, x, y))
+                .collect(),
+        }
+    }
+
+    /// Like `chunks_mut`, returning `f`'s result per chunk, in chunk order.
+    pub fn map_chunks_mut<A: Send, R: Send>(
+        &self,
+        a: &mut [A],
+        chunk: usize,
+        f: impl Fn(usize, &mut [A]) -> R + Sync + Send,
+    ) -> Vec<R> {
+        let chunk = chunk.max(1);
+        match &self.pool {
+            Some(p) => p.install(|| {
+                a.par_chunks_mut(chunk)
+                    .enumerate()
+                    .map(|(i, x)| f(i * chunk, x))
+                    .collect()
+            }),
+            None => a
+                .chunks_mut(chunk)
+                .enumerate()
+                .map(|(i, x)| f(i * chunk, x))
+                .collect(),
+        }
+    }
+
     /// `f(range)` for consecutive ranges of `chunk` indices covering `0..n`; results in range order.
     pub fn map_ranges<R: Send>(
         &self,
@@ -222,6 +272,27 @@ mod tests {
         let c = sum(&Exec::new(3).unwrap());
         assert_eq!(a.to_bits(), b.to_bits());
         assert_eq!(a.to_bits(), c.to_bits());
+    }
+
+    #[test]
+    fn chunk_results_come_in_chunk_order() {
+        let run = |workers| {
+            let e = Exec::new(workers).unwrap();
+            let mut a: Vec<f64> = (0..50_000).map(|i| (i % 97) as f64 * 0.1).collect();
+            let mut b = vec![0.0f64; a.len()];
+            let sums = e.map_chunks_mut2(&mut a, &mut b, 1000, |s, x, y| {
+                for (o, (x, y)) in x.iter_mut().zip(y.iter_mut()).enumerate() {
+                    *y = *x * (s + o) as f64;
+                    *x += 1.0;
+                }
+                y.iter().sum::<f64>()
+            });
+            let firsts = e.map_chunks_mut(&mut b, 1000, |s, _| s);
+            (sums.iter().map(|v| v.to_bits()).collect::<Vec<_>>(), firsts)
+        };
+        let (s1, f1) = run(1);
+        assert_eq!((s1.clone(), f1.clone()), run(3));
+        assert_eq!(f1, (0..50).map(|i| i * 1000).collect::<Vec<_>>());
     }
 
     #[test]

@@ -16,6 +16,7 @@
 #include "spume.h"
 
 #include <math.h>
+#include <stddef.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -274,7 +275,10 @@ int main(void)
     /* ==== 3. Creating: descriptions, ABI checks, the thread's last error ============ */
     REJECT_NO_HANDLE(SPUME_ERR_NULL_ARGUMENT, spume_sim_desc_init(NULL, SPUME_ABI_VERSION, sizeof desc));
     REJECT_NO_HANDLE(SPUME_ERR_ABI_MISMATCH, spume_sim_desc_init(&bad, SPUME_ABI_VERSION + 1, sizeof bad));
-    REJECT_NO_HANDLE(SPUME_ERR_ABI_MISMATCH, spume_sim_desc_init(&bad, SPUME_ABI_VERSION, sizeof bad - 8));
+    /* Smaller than ABI 2's first SpumeSimDesc (which ended before pressure_preconditioner). */
+    REJECT_NO_HANDLE(SPUME_ERR_ABI_MISMATCH,
+                     spume_sim_desc_init(&bad, SPUME_ABI_VERSION,
+                                         offsetof(SpumeSimDesc, pressure_preconditioner) - 8));
 
     out = sim; /* any non-NULL value: a failed create must set it to NULL */
     REJECT_NO_HANDLE(SPUME_ERR_NULL_ARGUMENT, spume_sim_create(no_desc, &out));
@@ -286,8 +290,18 @@ int main(void)
     bad.abi_version = SPUME_ABI_VERSION + 1; /* built against another header */
     REJECT_NO_HANDLE(SPUME_ERR_ABI_MISMATCH, spume_sim_create(&bad, &out));
     bad = desc;
-    bad.struct_size = sizeof bad - 8; /* an older, smaller struct */
+    bad.struct_size = offsetof(SpumeSimDesc, pressure_preconditioner) - 8; /* too small */
     REJECT_NO_HANDLE(SPUME_ERR_ABI_MISMATCH, spume_sim_create(&bad, &out));
+    bad = desc;
+    bad.pressure_preconditioner = 9;
+    REJECT_NO_HANDLE(SPUME_ERR_INVALID_ARGUMENT, spume_sim_create(&bad, &out));
+    /* An ABI 2 caller's first struct, without pressure_preconditioner: accepted (multigrid). */
+    bad = desc;
+    bad.struct_size = offsetof(SpumeSimDesc, pressure_preconditioner);
+    bad.pressure_preconditioner = 9; /* beyond its struct_size: not read */
+    check(NULL, spume_sim_create(&bad, &out), "spume_sim_create(ABI 2's first SpumeSimDesc)");
+    spume_sim_destroy(out);
+    out = NULL;
     bad = desc;
     bad.transfer = 9;
     REJECT_NO_HANDLE(SPUME_ERR_INVALID_ARGUMENT, spume_sim_create(&bad, &out));

@@ -175,8 +175,8 @@ fn fine_level(exec: &Exec, lv: &mut Level, f: FineSystem) {
 }
 
 impl Multigrid {
-    /// z = M^-1 r: one V-cycle from zero.
-    pub fn apply(&mut self, exec: &Exec, r: &[f64], z: &mut [f64]) {
+    /// z = M^-1 r: one V-cycle from zero; returns z . r.
+    pub fn apply(&mut self, exec: &Exec, r: &[f64], z: &mut [f64]) -> f64 {
         {
             let lv = &mut self.levels[0];
             chunks(exec, &mut lv.b, |s, c| {
@@ -188,12 +188,17 @@ impl Multigrid {
         vcycle(exec, &mut self.levels, 0);
         let lv = &self.levels[0];
         let (nred, x) = (lv.nred, &lv.x);
-        exec.chunks_mut(z, CH, |s, c| {
+        exec.map_chunks_mut(z, CH, |s, c| {
+            let mut dot = 0.0f64;
             for (o, v) in c.iter_mut().enumerate() {
                 let q = s + o;
                 *v = x[q + (q >= nred) as usize] as f64;
+                dot += *v * r[q];
             }
-        });
+            dot
+        })
+        .into_iter()
+        .sum()
     }
 }
 

@@ -61,6 +61,10 @@ pub struct PressureSolver {
     lcoef: Vec<[f64; 3]>,
     /// ahi * precon(row), for the backward sweep.
     ucoef: Vec<[f64; 3]>,
+    /// The matrix for the matvec: neighbours -x -y -z +x +y +z (the row itself when missing, with
+    /// a zero coefficient) and their coefficients (face fractions: exact in f32).
+    nb: Vec<[u32; 6]>,
+    off: Vec<[f32; 6]>,
     mg: Multigrid,
 }
 
@@ -213,6 +217,8 @@ impl PressureSolver {
                 b[q] = if d > 0.0 { rhs } else { 0.0 };
             }
         }
+        self.nb.resize(n, [0; 6]);
+        self.off.resize(n, [0.0; 6]);
         for q in 0..n {
             for a in 0..3 {
                 let l = self.lo[q][a];
@@ -221,6 +227,11 @@ impl PressureSolver {
                 } else {
                     0.0
                 };
+                let h = self.hi[q][a];
+                self.nb[q][a] = if l != NONE { l } else { q as u32 };
+                self.nb[q][a + 3] = if h != NONE { h } else { q as u32 };
+                self.off[q][a] = self.alo[q][a] as f32;
+                self.off[q][a + 3] = self.ahi[q][a] as f32;
             }
         }
         let mut mgrid = std::mem::take(&mut self.mg);
@@ -262,7 +273,12 @@ impl PressureSolver {
             let mut pre = |r: &[f64], z: &mut [f64]| mgrid.apply(exec, r, z);
             self.pcg(exec, &b, &mut x, pr.tolerance, pr.max_iterations, &mut pre)
         } else {
-            let mut pre = |r: &[f64], z: &mut [f64]| self.apply_precon(r, z);
+            let mut pre = |r: &[f64], z: &mut [f64]| {
+                self.apply_precon(r, z);
+                exec.map_ranges(r.len(), VCHUNK, |q| q.map(|i| z[i] * r[i]).sum::<f64>())
+                    .into_iter()
+                    .sum()
+            };
             self.pcg(exec, &b, &mut x, pr.tolerance, pr.max_iterations, &mut pre)
         };
         self.mg = mgrid;
@@ -403,25 +419,25 @@ impl PressureSolver {
         }
     }
 
-    fn matvec(&self, exec: &Exec, s: &[f64], t: &mut [f64]) {
-        let (lo, alo, hi, ahi, diag) = (&self.lo, &self.alo, &self.hi, &self.ahi, &self.diag);
-        exec.chunks_mut(t, VCHUNK, |st, tc| {
+    /// t = A s; returns s . t (summed per chunk, chunks in order).
+    fn matvec(&self, exec: &Exec, s: &[f64], t: &mut [f64]) -> f64 {
+        let (nb, off, diag) = (&self.nb, &self.off, &self.diag);
+        exec.map_chunks_mut(t, VCHUNK, |st, tc| {
+            let mut dot = 0.0f64;
             for (o, tv) in tc.iter_mut().enumerate() {
                 let q = st + o;
+                let (n, a) = (&nb[q], &off[q]);
                 let mut acc = diag[q] * s[q];
-                for a in 0..3 {
-                    let l = lo[q][a];
-                    if l != NONE {
-                        acc += alo[q][a] * s[l as usize];
-                    }
-                    let h = hi[q][a];
-                    if h != NONE {
-                        acc += ahi[q][a] * s[h as usize];
-                    }
+                for k in 0..6 {
+                    acc += a[k] as f64 * s[n[k] as usize];
                 }
                 *tv = acc;
+                dot += s[q] * acc;
             }
-        });
+            dot
+        })
+        .into_iter()
+        .sum()
     }
 
     fn pcg(
@@ -431,14 +447,10 @@ impl PressureSolver {
         x: &mut [f64],
         tol: f64,
         max_iter: u32,
-        precon: &mut dyn FnMut(&[f64], &mut [f64]),
+        // z = M^-1 r; returns z . r.
+        precon: &mut dyn FnMut(&[f64], &mut [f64]) -> f64,
     ) -> SolveStats {
         let n = b.len();
-        let dot = |a: &[f64], c: &[f64]| -> f64 {
-            exec.map_ranges(n, VCHUNK, |r| r.map(|i| a[i] * c[i]).sum::<f64>())
-                .iter()
-                .sum()
-        };
         let maxabs = |a: &[f64]| {
             exec.map_ranges(n, VCHUNK, |r| {
                 a[r].iter().fold(0.0f64, |m, v| m.max(v.abs()))
@@ -468,32 +480,36 @@ impl PressureSolver {
             return stats;
         }
         let mut z = vec![0.0f64; n];
-        precon(&r, &mut z);
+        let mut sigma = precon(&r, &mut z);
         let mut s = z.clone();
-        let mut sigma = dot(&z, &r);
         let mut t = vec![0.0f64; n];
         for it in 1..=max_iter {
-            self.matvec(exec, &s, &mut t);
-            let st = dot(&s, &t);
+            let st = self.matvec(exec, &s, &mut t);
             if st == 0.0 || !st.is_finite() {
                 break;
             }
             let alpha = sigma / st;
             let (sr, tr) = (&s, &t);
-            exec.chunks_mut2(x, &mut r, VCHUNK, |o, xc, rc| {
-                for i in 0..xc.len() {
-                    xc[i] += alpha * sr[o + i];
-                    rc[i] -= alpha * tr[o + i];
-                }
-            });
-            rn = maxabs(&r) / bnorm;
+            // x += alpha s, r -= alpha t, and the max-norm of r, in one pass.
+            rn = exec
+                .map_chunks_mut2(x, &mut r, VCHUNK, |o, xc, rc| {
+                    let mut m = 0.0f64;
+                    for i in 0..xc.len() {
+                        xc[i] += alpha * sr[o + i];
+                        rc[i] -= alpha * tr[o + i];
+                        m = m.max(rc[i].abs());
+                    }
+                    m
+                })
+                .into_iter()
+                .fold(0.0f64, f64::max)
+                / bnorm;
             stats.iterations = it;
             if rn <= tol {
                 stats.converged = true;
                 break;
             }
-            precon(&r, &mut z);
-            let sigma_new = dot(&z, &r);
+            let sigma_new = precon(&r, &mut z);
             let beta = sigma_new / sigma;
             let zr = &z;
             exec.chunks_mut(&mut s, VCHUNK, |o, sc| {

@@ -154,6 +154,18 @@ class TestDesc(Errors):
             self.assertEqual(d.particles_per_cell, 8)  # a default kept
             self.assertEqual(d.struct_size, ctypes.sizeof(spume.SimDesc))
 
+    def test_pressure_preconditioner(self):
+        with small_sim() as sim:
+            self.assertEqual(sim.desc.pressure_preconditioner,
+                             spume.PRESSURE_PRECONDITIONER_MULTIGRID, "the default")
+        with small_sim(pressure_preconditioner="mic0") as sim:
+            self.assertEqual(sim.desc.pressure_preconditioner, spume.PRESSURE_PRECONDITIONER_MIC0)
+            sim.add_fluid_box((0, 0, 0), (0.2, 0.2, 0.5), (0, 0, 0))
+            sim.step(0.01)
+        with self.assertRaises(ValueError):
+            small_sim(pressure_preconditioner="jacobi")
+        self.assertSpumeError(spume.ERR_INVALID_ARGUMENT, small_sim, pressure_preconditioner=7)
+
     def test_unknown_or_bad_keywords(self):
         with self.assertRaises(TypeError):
             spume.Simulation(not_a_field=1)
