@@ -29,7 +29,8 @@ set_target_properties(spume PROPERTIES
   IMPORTED_LOCATION "${SPUME_LIBRARY}"
   INTERFACE_INCLUDE_DIRECTORIES "${SPUME_INCLUDE_DIR}")
 
-set(SPUME_EXAMPLES hello_foam camera_conventions error_handling moving_solids host_water)
+set(SPUME_EXAMPLES hello_foam camera_conventions error_handling moving_solids host_water
+    numerical_guard)
 
 enable_testing()
 foreach(example IN LISTS SPUME_EXAMPLES)

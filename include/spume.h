@@ -996,6 +996,12 @@ typedef struct SpumeStats {
  */
 #define SPUME_ERR_POISONED 9
 
+/**
+ * A step produced a non-finite value or a speed above 100 cell_size / dt: it was undone (the
+ * simulation is as before the call) and the message says what and where; step with a smaller dt.
+ */
+#define SPUME_ERR_NUMERICAL 10
+
 #ifdef __cplusplus
 extern "C" {
 #endif // __cplusplus
@@ -1243,9 +1249,17 @@ SpumeStatus spume_camera_unproject(const struct SpumeCameraDesc *camera,
 
 /**
  * Advances the simulation by dt seconds (CFL-limited substeps inside). dt must be finite, > 0 and
- * <= max_dt; otherwise nothing changes.
+ * <= max_dt; otherwise nothing changes. A step that leaves a non-finite value or a water speed
+ * above 100 cell_size / dt is undone and returns SPUME_ERR_NUMERICAL (the message names the
+ * particle, its cell and position): the simulation is as before the call; step with a smaller dt.
  */
 SpumeStatus spume_sim_step(struct SpumeSim *sim, float dt);
+
+/**
+ * Turns the numerical guard on (1, the default) or off (0). Off, a step is neither copied nor
+ * checked (no SPUME_ERR_NUMERICAL): it saves one copy of the particle state per step.
+ */
+SpumeStatus spume_sim_set_numerical_guard(struct SpumeSim *sim, uint32_t enabled);
 
 /**
  * Borrowed view of the foam particles (see SpumeFoamBuffer for its lifetime). Foam is found from

@@ -98,6 +98,12 @@ pub struct AngularStage {
 }
 
 impl AngularStage {
+    /// Copies `src` into `self`, reusing the buffer.
+    pub fn copy_from(&mut self, src: &AngularStage) {
+        self.omega.clone_from(&src.omega);
+        self.watermark = src.watermark;
+    }
+
     /// Support radius (m) for a frame.
     pub fn support(frame: &WaterFrame, p: &AngularParams) -> f32 {
         p.support * frame.particle_radius

@@ -13,6 +13,8 @@ pub enum ErrorKind {
     CapacityExceeded,
     /// Reading or writing a file failed.
     Io,
+    /// A step produced a non-finite value or a speed above the stated bound; it was undone.
+    Numerical,
 }
 
 /// An error with a message that says what to do about it.
@@ -36,6 +38,10 @@ impl Error {
     /// A `NotFound` error.
     pub fn not_found(message: impl Into<String>) -> Self {
         Self::new(ErrorKind::NotFound, message)
+    }
+    /// A `Numerical` error (a refused step).
+    pub fn numerical(message: impl Into<String>) -> Self {
+        Self::new(ErrorKind::Numerical, message)
     }
 }
 

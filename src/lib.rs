@@ -45,7 +45,7 @@ pub use desc::{FoamParams, SimDesc, Transfer, WaterSource};
 pub use error::{Error, ErrorKind, Result};
 pub use frame::{VelocityField, WaterFrame};
 pub use math::motion::MatrixLayout;
-pub use sim::{EmitterId, ForceFieldId, KillRegionId, Simulation, SolidId, StepStats};
+pub use sim::{EmitterId, ForceFieldId, KillRegionId, Simulation, SolidId, StepStats, SPEED_BOUND};
 pub use water::emitters::{EmitterDesc, EmitterShape};
 pub use water::forces::{Attractor, ForceField, Vortex};
 pub use water::host::WaterInput;

@@ -17,6 +17,9 @@ use crate::water::solids::{MeshSdf, Shape, Solid, SolidsAt};
 use crate::water::{Flip, WaterStats};
 use std::sync::Arc;
 
+mod guard;
+pub use guard::SPEED_BOUND;
+
 /// Names a solid of one simulation.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub struct SolidId(pub u32);
@@ -39,8 +42,10 @@ pub struct StepStats {
     pub time: f64,
     pub water: WaterStats,
     pub foam: FoamStats,
-    /// Milliseconds of the whole step (water, foam, angular).
+    /// Milliseconds of the whole step (water, foam, angular, guard).
     pub total_ms: f32,
+    /// Milliseconds of the numerical guard: the undo copy and the checks.
+    pub guard_ms: f32,
 }
 
 /// One simulation: the water, its scene, and (later stages) its foam.
@@ -55,6 +60,9 @@ pub struct Simulation {
     foam: FoamStage,
     /// Scripted motions (scene files), applied at the start of every step.
     tracks: Vec<(Animated, Track)>,
+    /// The state before the step being taken (the numerical guard's undo).
+    undo: guard::Undo,
+    guard_on: bool,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -102,6 +110,8 @@ impl Simulation {
             camera: None,
             foam: FoamStage::default(),
             tracks: Vec::new(),
+            undo: guard::Undo::default(),
+            guard_on: true,
         })
     }
 
@@ -164,7 +174,8 @@ impl Simulation {
     }
 
     /// Advances by `dt` seconds. Rejected, with nothing changed, if `dt` is not finite, not positive,
-    /// or above `max_dt`.
+    /// or above `max_dt`. Refused with `ErrorKind::Numerical`, the step undone, if it leaves a
+    /// non-finite value or a water speed above `SPEED_BOUND * cell_size / dt` (see `guard`).
     pub fn step(&mut self, dt: f32) -> Result<&StepStats> {
         if !dt.is_finite() {
             return Err(Error::invalid(format!("dt must be finite, got {dt}")));
@@ -179,6 +190,35 @@ impl Simulation {
             )));
         }
         let t_start = std::time::Instant::now();
+        let mut guard_ms = 0.0;
+        if self.guard_on {
+            self.save_for_undo();
+            guard_ms = t_start.elapsed().as_secs_f32() * 1e3;
+        }
+        if let Err(e) = self.step_inner(dt, t_start, guard_ms) {
+            if self.guard_on {
+                self.undo_step();
+            }
+            return Err(e);
+        }
+        Ok(&self.stats)
+    }
+
+    /// The numerical guard (on by default): off, a step is neither copied nor checked, saving
+    /// one copy of the particle state per step (time and memory) and leaving blow-ups to the host.
+    pub fn set_numerical_guard(&mut self, on: bool) {
+        self.guard_on = on;
+        if !on {
+            self.undo = guard::Undo::default();
+        }
+    }
+
+    fn step_inner(
+        &mut self,
+        dt: f32,
+        t_start: std::time::Instant,
+        mut guard_ms: f32,
+    ) -> Result<()> {
         let t_end = (self.water.time + dt as f64) as f32;
         let mut solids_moved = false;
         for (what, track) in &self.tracks {
@@ -208,6 +248,11 @@ impl Simulation {
         } else {
             exec.install(|| water.step(exec, dt))
         };
+        if self.guard_on {
+            let t0 = std::time::Instant::now();
+            self.check_water(dt)?;
+            guard_ms += t0.elapsed().as_secs_f32() * 1e3;
+        }
         self.last_dt = dt;
         // The angular momentum rides in the water's carried channel; the water never reads it.
         let mut l = std::mem::take(&mut self.water.p.aux);
@@ -241,6 +286,11 @@ impl Simulation {
                 st.by_kind[(k as usize).min(3)] += 1;
             }
         }
+        if self.guard_on {
+            let t0 = std::time::Instant::now();
+            self.check_foam(dt)?;
+            guard_ms += t0.elapsed().as_secs_f32() * 1e3;
+        }
         // The measures of the paper's claim, once per step, of the foam that is left.
         if self.desc.foam.metrics {
             let (m, b) = self.foam_metrics();
@@ -252,8 +302,9 @@ impl Simulation {
             water: ws,
             foam: self.foam.stats,
             total_ms: t_start.elapsed().as_secs_f32() * 1e3,
+            guard_ms,
         };
-        Ok(&self.stats)
+        Ok(())
     }
 
     /// Fills a box (clipped to the domain, minus solids) with water moving at `velocity`; returns the

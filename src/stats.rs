@@ -20,7 +20,7 @@ pub fn median(mut v: Vec<f64>) -> f64 {
 pub type Stage = (&'static str, fn(&StepStats) -> f32);
 
 /// The stages of one step, in the order they run (indented: parts of the water step).
-pub const STAGES: [Stage; 15] = [
+pub const STAGES: [Stage; 16] = [
     ("water step", |s| s.water.timings.total_ms),
     ("  sort", |s| s.water.timings.sort_ms),
     ("  transfer (P2G)", |s| s.water.timings.p2g_ms),
@@ -36,6 +36,7 @@ pub const STAGES: [Stage; 15] = [
     ("foam: advection", |s| s.foam.timings.advect_ms),
     ("foam: dissolution", |s| s.foam.timings.dissolve_ms),
     ("angular (Eq. 11-15)", |s| s.foam.timings.angular_ms),
+    ("numerical guard", |s| s.guard_ms),
 ];
 
 /// Median milliseconds of every stage over `steps`.

@@ -113,3 +113,8 @@ fn moving_solids() {
 fn host_water() {
     run_example("host_water");
 }
+
+#[test]
+fn numerical_guard() {
+    run_example("numerical_guard");
+}

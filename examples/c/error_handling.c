@@ -217,7 +217,7 @@ int main(void)
 
     /* ==== 1. The library ========================================================== */
     {
-        static const char *names[10] = {
+        static const char *names[11] = {
             "SPUME_OK",
             "SPUME_ERR_NULL_ARGUMENT",
             "SPUME_ERR_INVALID_ARGUMENT",
@@ -228,8 +228,9 @@ int main(void)
             "SPUME_ERR_IO",
             "SPUME_ERR_PANICKED",
             "SPUME_ERR_POISONED",
+            "SPUME_ERR_NUMERICAL",
         };
-        const SpumeStatus codes[10] = {
+        const SpumeStatus codes[11] = {
             SPUME_OK,
             SPUME_ERR_NULL_ARGUMENT,
             SPUME_ERR_INVALID_ARGUMENT,
@@ -240,9 +241,10 @@ int main(void)
             SPUME_ERR_IO,
             SPUME_ERR_PANICKED,
             SPUME_ERR_POISONED,
+            SPUME_ERR_NUMERICAL,
         };
-        const SpumeStatus unknown[3] = {10, 999, 0xffffffffu};
-        for (i = 0; i < 10; i++) {
+        const SpumeStatus unknown[3] = {11, 999, 0xffffffffu};
+        for (i = 0; i < 11; i++) {
             if (strcmp(spume_status_name(codes[i]), names[i]) != 0)
                 fail(names[i], "spume_status_name gives another name");
         }
@@ -250,7 +252,7 @@ int main(void)
             if (strcmp(spume_status_name(unknown[i]), "SPUME_STATUS_UNKNOWN") != 0)
                 fail("spume_status_name(unknown code)", "is not SPUME_STATUS_UNKNOWN");
         }
-        printf("ok  spume_status_name: the 10 codes, and 10, 999 and 0xffffffff -> %s\n",
+        printf("ok  spume_status_name: the 11 codes, and 11, 999 and 0xffffffff -> %s\n",
                spume_status_name(999));
         if (spume_abi_version() != SPUME_ABI_VERSION)
             fail("spume_abi_version", "library and header differ");

@@ -28,6 +28,9 @@ pub const SPUME_ERR_IO: SpumeStatus = 7;
 pub const SPUME_ERR_PANICKED: SpumeStatus = 8;
 /// An earlier call panicked; only spume_sim_destroy and spume_last_error still work.
 pub const SPUME_ERR_POISONED: SpumeStatus = 9;
+/// A step produced a non-finite value or a speed above 100 cell_size / dt: it was undone (the
+/// simulation is as before the call) and the message says what and where; step with a smaller dt.
+pub const SPUME_ERR_NUMERICAL: SpumeStatus = 10;
 
 /// Version of the ABI this header describes; spume_abi_version() returns the library's.
 pub const SPUME_ABI_VERSION: u32 = 2;
@@ -63,6 +66,7 @@ impl From<Error> for Fail {
             ErrorKind::NotFound => SPUME_ERR_NOT_FOUND,
             ErrorKind::CapacityExceeded => SPUME_ERR_CAPACITY_EXCEEDED,
             ErrorKind::Io => SPUME_ERR_IO,
+            ErrorKind::Numerical => SPUME_ERR_NUMERICAL,
         };
         fail(status, e.message)
     }
@@ -112,6 +116,7 @@ pub extern "C" fn spume_status_name(status: SpumeStatus) -> *const c_char {
         SPUME_ERR_IO => "SPUME_ERR_IO\0",
         SPUME_ERR_PANICKED => "SPUME_ERR_PANICKED\0",
         SPUME_ERR_POISONED => "SPUME_ERR_POISONED\0",
+        SPUME_ERR_NUMERICAL => "SPUME_ERR_NUMERICAL\0",
         _ => "SPUME_STATUS_UNKNOWN\0",
     };
     s.as_ptr() as *const c_char

@@ -2,10 +2,12 @@
 
 use super::enums::SPUME_LOG_WARNING;
 use super::status::SpumeStatus;
-use super::{finish, with_sim_mut, SpumeSim};
+use super::{bool01, finish, with_sim_mut, SpumeSim};
 
 /// Advances the simulation by dt seconds (CFL-limited substeps inside). dt must be finite, > 0 and
-/// <= max_dt; otherwise nothing changes.
+/// <= max_dt; otherwise nothing changes. A step that leaves a non-finite value or a water speed
+/// above 100 cell_size / dt is undone and returns SPUME_ERR_NUMERICAL (the message names the
+/// particle, its cell and position): the simulation is as before the call; step with a smaller dt.
 #[no_mangle]
 pub unsafe extern "C" fn spume_sim_step(sim: *mut SpumeSim, dt: f32) -> SpumeStatus {
     let r = with_sim_mut(sim, |s| {
@@ -29,6 +31,20 @@ pub unsafe extern "C" fn spume_sim_step(sim: *mut SpumeSim, dt: f32) -> SpumeSta
                 ),
             );
         }
+        Ok(())
+    });
+    finish(sim, r)
+}
+
+/// Turns the numerical guard on (1, the default) or off (0). Off, a step is neither copied nor
+/// checked (no SPUME_ERR_NUMERICAL): it saves one copy of the particle state per step.
+#[no_mangle]
+pub unsafe extern "C" fn spume_sim_set_numerical_guard(
+    sim: *mut SpumeSim,
+    enabled: u32,
+) -> SpumeStatus {
+    let r = with_sim_mut(sim, |s| {
+        s.sim.set_numerical_guard(bool01(enabled, "enabled")?);
         Ok(())
     });
     finish(sim, r)

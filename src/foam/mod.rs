@@ -61,6 +61,29 @@ impl FoamSet {
         f(&mut self.spin, keep);
         f(&mut self.id, keep);
     }
+
+    /// Copies `src` into `self`, reusing the buffers.
+    pub fn copy_from(&mut self, src: &FoamSet) {
+        // Exhaustive: a new field must be copied here too.
+        let FoamSet {
+            x,
+            v,
+            life,
+            kind,
+            label,
+            angular_speed,
+            spin,
+            id,
+        } = src;
+        self.x.clone_from(x);
+        self.v.clone_from(v);
+        self.life.clone_from(life);
+        self.kind.clone_from(kind);
+        self.label.clone_from(label);
+        self.angular_speed.clone_from(angular_speed);
+        self.spin.clone_from(spin);
+        self.id.clone_from(id);
+    }
 }
 
 /// Milliseconds of each foam stage in the last step.
@@ -111,6 +134,42 @@ pub struct FoamStage {
 }
 
 impl FoamStage {
+    /// Copies the whole state into `dst`, reusing its buffers (the numerical guard's undo copy;
+    /// undone by swapping the two).
+    pub fn save_into(&self, dst: &mut FoamStage) {
+        dst.set.copy_from(&self.set);
+        match (&mut dst.baseline, &self.baseline) {
+            (Some(d), Some(s)) => d.copy_from(s),
+            (d, s) => d.clone_from(s),
+        }
+        dst.angular.copy_from(&self.angular);
+        match (&mut dst.maps, &self.maps) {
+            (Some(d), Some(s)) => {
+                // Exhaustive: a new field must be copied here too.
+                let ScreenMaps {
+                    nx,
+                    ny,
+                    spacing,
+                    depth,
+                    accel,
+                    owner,
+                    curvature,
+                    candidates,
+                } = s;
+                (d.nx, d.ny, d.spacing) = (*nx, *ny, *spacing);
+                d.depth.clone_from(depth);
+                d.accel.clone_from(accel);
+                d.owner.clone_from(owner);
+                d.curvature.clone_from(curvature);
+                d.candidates.clone_from(candidates);
+            }
+            (d, s) => d.clone_from(s),
+        }
+        dst.stats = self.stats;
+        dst.next_id = self.next_id;
+        dst.steps = self.steps;
+    }
+
     /// Appends one particle to the comparison set (with the id of its twin in the main set).
     pub fn push_baseline(
         &mut self,

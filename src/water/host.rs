@@ -35,6 +35,7 @@ pub struct WaterInput<'a> {
 const NEW: u32 = u32::MAX;
 
 /// A validated frame waiting for the next step.
+#[derive(Clone)]
 pub(crate) struct Pending {
     x: Vec<Vec3>,
     v: Vec<Vec3>,
@@ -46,7 +47,7 @@ pub(crate) struct Pending {
 }
 
 /// What host-water mode keeps between frames.
-#[derive(Default)]
+#[derive(Clone, Default)]
 pub(crate) struct HostState {
     pending: Option<Pending>,
     /// The last frame's host ids in the host's order (empty without ids), and where each sits in

@@ -13,6 +13,7 @@ pub mod reseed;
 pub mod separate;
 pub mod solids;
 pub mod transfer;
+pub mod undo;
 
 use crate::desc::{SimDesc, Transfer};
 use crate::error::{Error, ErrorKind, Result};
@@ -25,6 +26,7 @@ use grid::{Dims, Mac};
 use particles::{sort_by_cell, CellIndex, Particles};
 use pressure::{PressureSolver, Projection};
 use solids::{Solid, SolidsAt};
+use std::sync::Arc;
 use std::time::Instant;
 
 /// Milliseconds spent in each stage of the last step (summed over substeps).
@@ -102,7 +104,8 @@ pub struct Flip {
     weight: [Vec<f32>; 3],
     valid: [Vec<u8>; 3],
     pressure: PressureSolver,
-    geometry: Option<Geometry>,
+    /// Shared so that the undo copy (`undo.rs`) costs a reference count.
+    geometry: Option<Arc<Geometry>>,
     pub gravity: Vec3,
     flip: f32,
     apic: bool,
@@ -370,7 +373,7 @@ impl Flip {
             // Solid geometry on the grid.
             let t0 = Instant::now();
             if self.geometry.is_none() || moving {
-                self.geometry = Some(self.build_geometry(exec, &at));
+                self.geometry = Some(Arc::new(self.build_geometry(exec, &at)));
             }
             tm.solids_ms += ms(t0);
 

@@ -77,6 +77,7 @@ ERR_BUFFER_TOO_SMALL = 6
 ERR_IO = 7
 ERR_PANICKED = 8
 ERR_POISONED = 9
+ERR_NUMERICAL = 10
 
 # ---------------------------------------------------------------------------------------------
 # Structs: field order and types exactly as in include/spume.h
