@@ -24,8 +24,15 @@ fn main() {
     // left out there: cargo-c sets CARGO_C_CARGO in its environment, which build scripts inherit.
     println!("cargo:rerun-if-env-changed=CARGO_C_CARGO");
     let cargo_c = std::env::var_os("CARGO_C_CARGO").is_some();
-    if std::env::var("CARGO_CFG_TARGET_OS").as_deref() == Ok("linux") && !cargo_c {
+    let linux = std::env::var("CARGO_CFG_TARGET_OS").as_deref() == Ok("linux");
+    if linux && !cargo_c {
         println!("cargo:rustc-cdylib-link-arg=-Wl,-soname,libspume.so");
+    }
+    // -z nodelete: dlclose leaves the library mapped. rayon's work stealing allocates
+    // crossbeam-epoch's global collector in a static that nothing frees; unmapping the library
+    // lost it (11 KB per dlopen/dlclose, definite in valgrind). Mapped, it is made once.
+    if linux {
+        println!("cargo:rustc-cdylib-link-arg=-Wl,-z,nodelete");
     }
 }
 

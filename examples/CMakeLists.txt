@@ -56,3 +56,23 @@ foreach(example IN LISTS SPUME_EXAMPLES)
       "ASAN_OPTIONS=detect_leaks=1;UBSAN_OPTIONS=print_stacktrace=1")
   endif()
 endforeach()
+
+# dlopen_threads loads the library itself (dlopen), so it is not linked against it.
+find_package(Threads REQUIRED)
+add_executable(dlopen_threads c/dlopen_threads.c)
+set_target_properties(dlopen_threads PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF)
+target_compile_options(dlopen_threads PRIVATE -Wall -Wextra -Werror -pedantic)
+target_include_directories(dlopen_threads PRIVATE "${SPUME_INCLUDE_DIR}")
+target_compile_definitions(dlopen_threads PRIVATE SPUME_LIBRARY_PATH="${SPUME_LIBRARY}")
+target_link_libraries(dlopen_threads PRIVATE ${CMAKE_DL_LIBS} Threads::Threads)
+if(SPUME_SANITIZE)
+  target_compile_options(dlopen_threads PRIVATE
+    -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer -g)
+  target_link_options(dlopen_threads PRIVATE -fsanitize=address,undefined)
+endif()
+add_test(NAME dlopen_threads COMMAND dlopen_threads)
+set_tests_properties(dlopen_threads PROPERTIES TIMEOUT 600)
+if(SPUME_SANITIZE)
+  set_tests_properties(dlopen_threads PROPERTIES ENVIRONMENT
+    "ASAN_OPTIONS=detect_leaks=1;UBSAN_OPTIONS=print_stacktrace=1")
+endif()

@@ -48,6 +48,19 @@ fn text(bytes: &[u8]) -> String {
 /// Compiles examples/c/<name>.c, runs it, and fails with its output unless it exits 0.
 fn run_example(name: &str) {
     let lib_dir = library_dir();
+    let link = [
+        "-L".to_string(),
+        lib_dir.display().to_string(),
+        "-lspume".into(),
+        "-lm".into(),
+        format!("-Wl,-rpath,{}", lib_dir.display()),
+    ];
+    run_with(name, &link);
+}
+
+/// Compiles examples/c/<name>.c with `flags` after the source, runs it, and fails with its
+/// output unless it exits 0.
+fn run_with(name: &str, flags: &[String]) {
     let source = manifest_dir().join("examples/c").join(format!("{name}.c"));
     let exe = build_dir().join(name);
 
@@ -58,10 +71,7 @@ fn run_example(name: &str) {
         .arg(&source)
         .arg("-o")
         .arg(&exe)
-        .arg("-L")
-        .arg(&lib_dir)
-        .args(["-lspume", "-lm"])
-        .arg(format!("-Wl,-rpath,{}", lib_dir.display()))
+        .args(flags)
         .output()
         .unwrap_or_else(|e| panic!("could not run cc: {e} (install a C compiler)"));
     assert!(
@@ -117,4 +127,12 @@ fn host_water() {
 #[test]
 fn numerical_guard() {
     run_example("numerical_guard");
+}
+
+/// Not linked against the library: it dlopen()s this run's libspume.so 200 times.
+#[test]
+fn dlopen_threads() {
+    let lib = library_dir().join("libspume.so");
+    let def = format!("-DSPUME_LIBRARY_PATH=\"{}\"", lib.display());
+    run_with("dlopen_threads", &[def, "-ldl".into(), "-lpthread".into()]);
 }
