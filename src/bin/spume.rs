@@ -16,6 +16,9 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::Instant;
 
+#[path = "spume/soak.rs"]
+mod soak;
+
 /// Turbulent foam on FLIP water (Kim et al. 2022): scenes, water caches, benchmarks.
 #[derive(Parser)]
 #[command(
@@ -43,6 +46,9 @@ enum Command {
     /// Add foam to a water cache on disk (a PLY sequence)
     #[command(after_long_help = FOAM_HELP, args_override_self = true)]
     Foam(FoamArgs),
+    /// Step a small busy scene many times, watching memory and particle counts
+    #[command(after_long_help = soak::SOAK_HELP, args_override_self = true)]
+    Soak(soak::SoakArgs),
 }
 
 const RUN_HELP: &str = "\
@@ -275,6 +281,7 @@ fn main() {
         Some(Command::Scenes) => scenes(),
         Some(Command::Bench(a)) => bench(a),
         Some(Command::Foam(a)) => foam(a),
+        Some(Command::Soak(a)) => soak::soak(a),
     };
     match r {
         Ok(code) => std::process::exit(code),
