@@ -30,7 +30,7 @@ set_target_properties(spume PROPERTIES
   INTERFACE_INCLUDE_DIRECTORIES "${SPUME_INCLUDE_DIR}")
 
 set(SPUME_EXAMPLES hello_foam camera_conventions error_handling moving_solids host_water
-    numerical_guard)
+    numerical_guard checkpoint)
 
 enable_testing()
 foreach(example IN LISTS SPUME_EXAMPLES)

@@ -1053,6 +1053,22 @@ SpumeStatus spume_sim_create_from_scene_file(const char *path,
                                              struct SpumeSim **out_sim);
 
 /**
+ * Writes the whole state of the simulation (either water source, every solid, emitter, field,
+ * the camera and the foam) to a checkpoint file: versioned, checksummed, written to path.tmp and
+ * renamed over path. SPUME_ERR_IO if it cannot be written (no path.tmp is left behind).
+ */
+SpumeStatus spume_sim_save(const struct SpumeSim *sim, const char *path);
+
+/**
+ * Creates a simulation from a checkpoint file; stepping it gives bit for bit what the saved one
+ * would have. *out_sim is NULL on failure: SPUME_ERR_IO (cannot read) or
+ * SPUME_ERR_INVALID_ARGUMENT (not a checkpoint, truncated, corrupted, a newer format), with the
+ * message per thread (spume_last_error(NULL, ...)). Set a log callback with
+ * spume_sim_set_log_callback.
+ */
+SpumeStatus spume_sim_load(const char *path, struct SpumeSim **out_sim);
+
+/**
  * Sets (or with NULL clears) the log callback and its user pointer, as the desc's log_callback
  * and log_user_data do at create: for simulations made by spume_sim_create_from_scene_file.
  */

@@ -98,6 +98,14 @@ pub struct AngularStage {
 }
 
 impl AngularStage {
+    /// The id watermark (checkpoints).
+    pub(crate) fn watermark(&self) -> u64 {
+        self.watermark
+    }
+    pub(crate) fn set_watermark(&mut self, w: u64) {
+        self.watermark = w;
+    }
+
     /// Copies `src` into `self`, reusing the buffer.
     pub fn copy_from(&mut self, src: &AngularStage) {
         self.omega.clone_from(&src.omega);

@@ -17,7 +17,9 @@ use crate::water::solids::{MeshSdf, Shape, Solid, SolidsAt};
 use crate::water::{Flip, WaterStats};
 use std::sync::Arc;
 
+mod checkpoint;
 mod guard;
+pub use checkpoint::CHECKPOINT_VERSION;
 pub use guard::SPEED_BOUND;
 
 /// Names a solid of one simulation.

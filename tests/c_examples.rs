@@ -88,6 +88,7 @@ fn run_with(name: &str, flags: &[String]) {
     // No timeout: the examples are small and end by themselves; a hang is a bug to see.
     let run = Command::new(&exe)
         .env_remove("LD_LIBRARY_PATH")
+        .env("SPUME_CHECKPOINT_DIR", build_dir())
         .output()
         .unwrap_or_else(|e| panic!("could not run {}: {e}", exe.display()));
     assert!(
@@ -135,4 +136,9 @@ fn dlopen_threads() {
     let lib = library_dir().join("libspume.so");
     let def = format!("-DSPUME_LIBRARY_PATH=\"{}\"", lib.display());
     run_with("dlopen_threads", &[def, "-ldl".into(), "-lpthread".into()]);
+}
+
+#[test]
+fn checkpoint() {
+    run_example("checkpoint");
 }

@@ -3,7 +3,7 @@
 use super::enums::*;
 use super::status::*;
 use super::versioned::{init_versioned, read_versioned, versioned, Versioned};
-use super::{bool01, c_str_arg, cstring, finish, guard, req_mut, with_sim_mut};
+use super::{bool01, c_str_arg, cstring, finish, guard, req_mut, with_sim, with_sim_mut};
 use crate::desc::{FoamParams, SimDesc, Transfer};
 use crate::sim::Simulation;
 use std::cell::{Cell, RefCell};
@@ -337,6 +337,41 @@ pub unsafe extern "C" fn spume_sim_create_from_scene_file(
         let scene = crate::scene::Scene::from_file(path)?;
         let built = scene.build(size)?;
         *out = into_handle(built.sim, None, std::ptr::null_mut());
+        Ok(())
+    })
+}
+
+/// Writes the whole state of the simulation (either water source, every solid, emitter, field,
+/// the camera and the foam) to a checkpoint file: versioned, checksummed, written to path.tmp and
+/// renamed over path. SPUME_ERR_IO if it cannot be written (no path.tmp is left behind).
+#[no_mangle]
+pub unsafe extern "C" fn spume_sim_save(sim: *const SpumeSim, path: *const c_char) -> SpumeStatus {
+    let r = with_sim(sim, |s| {
+        let path = c_str_arg(path, "path")?;
+        Ok(s.sim.save(path)?)
+    });
+    finish(sim, r)
+}
+
+/// Creates a simulation from a checkpoint file; stepping it gives bit for bit what the saved one
+/// would have. *out_sim is NULL on failure: SPUME_ERR_IO (cannot read) or
+/// SPUME_ERR_INVALID_ARGUMENT (not a checkpoint, truncated, corrupted, a newer format), with the
+/// message per thread (spume_last_error(NULL, ...)). Set a log callback with
+/// spume_sim_set_log_callback.
+#[no_mangle]
+pub unsafe extern "C" fn spume_sim_load(
+    path: *const c_char,
+    out_sim: *mut *mut SpumeSim,
+) -> SpumeStatus {
+    if !out_sim.is_null() {
+        // SAFETY: non-null out pointer given by the caller.
+        unsafe { *out_sim = std::ptr::null_mut() };
+    }
+    guard(|| {
+        let out = req_mut(out_sim, "out_sim")?;
+        let path = c_str_arg(path, "path")?;
+        let sim = Simulation::load(path)?;
+        *out = into_handle(sim, None, std::ptr::null_mut());
         Ok(())
     })
 }

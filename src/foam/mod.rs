@@ -134,6 +134,109 @@ pub struct FoamStage {
 }
 
 impl FoamStage {
+    /// Writes the foam's state (checkpoints): sets, angular state, screen maps, counters.
+    pub(crate) fn encode(&self, e: &mut crate::io::bin::Enc) {
+        let set = |e: &mut crate::io::bin::Enc, s: &FoamSet| {
+            e.vec3s(&s.x);
+            e.vec3s(&s.v);
+            e.f32s(&s.life);
+            e.u32s(&s.kind);
+            e.u32s(&s.label);
+            e.f32s(&s.angular_speed);
+            e.vec3s(&s.spin);
+            e.u64s(&s.id);
+        };
+        set(e, &self.set);
+        e.bool(self.baseline.is_some());
+        if let Some(b) = &self.baseline {
+            set(e, b);
+        }
+        e.vec3s(&self.angular.omega);
+        e.u64(self.angular.watermark());
+        e.bool(self.maps.is_some());
+        if let Some(m) = &self.maps {
+            e.u64(m.nx as u64);
+            e.u64(m.ny as u64);
+            e.f32(m.spacing);
+            e.f32s(&m.depth);
+            e.f32s(&m.accel);
+            e.u32s(&m.owner);
+            e.f32s(&m.curvature);
+            e.bytes(&m.candidates);
+        }
+        e.u64(self.next_id);
+        e.u64(self.steps);
+    }
+
+    /// Reads what `encode` wrote.
+    pub(crate) fn decode(d: &mut crate::io::bin::Dec) -> crate::Result<FoamStage> {
+        fn set(d: &mut crate::io::bin::Dec) -> crate::Result<FoamSet> {
+            let s = FoamSet {
+                x: d.vec3s("foam positions")?,
+                v: d.vec3s("foam velocities")?,
+                life: d.f32s("foam lifespans")?,
+                kind: d.u32s("foam kinds")?,
+                label: d.u32s("foam labels")?,
+                angular_speed: d.f32s("foam angular speeds")?,
+                spin: d.vec3s("foam spin")?,
+                id: d.u64s("foam ids")?,
+            };
+            let n = s.x.len();
+            let lens = [
+                s.v.len(),
+                s.life.len(),
+                s.kind.len(),
+                s.label.len(),
+                s.angular_speed.len(),
+                s.spin.len(),
+                s.id.len(),
+            ];
+            if lens.iter().any(|&l| l != n) || s.kind.iter().any(|&k| k > BUBBLE) {
+                return Err(crate::Error::invalid(
+                    "checkpoint is corrupt: foam arrays differ in length or hold an unknown kind",
+                ));
+            }
+            Ok(s)
+        }
+        let mut f = FoamStage {
+            set: set(d)?,
+            ..Default::default()
+        };
+        if d.bool("comparison set flag")? {
+            f.baseline = Some(set(d)?);
+        }
+        f.angular.omega = d.vec3s("angular velocities")?;
+        f.angular.set_watermark(d.u64("angular watermark")?);
+        if d.bool("screen maps flag")? {
+            let m = ScreenMaps {
+                nx: d.u64("map width")? as usize,
+                ny: d.u64("map height")? as usize,
+                spacing: d.f32("map spacing")?,
+                depth: d.f32s("depth map")?,
+                accel: d.f32s("acceleration map")?,
+                owner: d.u32s("owner map")?,
+                curvature: d.f32s("curvature map")?,
+                candidates: d.bytes("candidate map")?,
+            };
+            let n = m.nx.checked_mul(m.ny);
+            let lens = [
+                m.depth.len(),
+                m.accel.len(),
+                m.owner.len(),
+                m.curvature.len(),
+            ];
+            if n.is_none() || lens.iter().any(|&l| Some(l) != n) {
+                return Err(crate::Error::invalid(
+                    "checkpoint is corrupt: the screen maps do not match their size",
+                ));
+            }
+            f.maps = Some(m);
+        }
+        f.next_id = d.u64("next foam id")?;
+        f.steps = d.u64("foam step count")?;
+        Ok(f)
+    }
+
     /// Copies the whole state into `dst`, reusing its buffers (the numerical guard's undo copy;
     /// undone by swapping the two).
     pub fn save_into(&self, dst: &mut FoamStage) {

@@ -1,6 +1,7 @@
 //! File exports of the simulation state for DCC tools (Blender, Houdini), and water caches read
 //! back from them.
 
+pub mod bin;
 pub mod ply;
 mod ply_read;
 

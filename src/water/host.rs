@@ -340,3 +340,80 @@ impl Flip {
         }
     }
 }
+
+impl HostState {
+    /// Writes what is kept between frames (checkpoints).
+    pub(crate) fn encode(&self, e: &mut crate::io::bin::Enc) {
+        e.bool(self.pending.is_some());
+        if let Some(p) = &self.pending {
+            e.vec3s(&p.x);
+            e.vec3s(&p.v);
+            e.bool(p.acc.is_some());
+            if let Some(a) = &p.acc {
+                e.vec3s(a);
+            }
+            e.bool(p.host_ids.is_some());
+            if let Some(ids) = &p.host_ids {
+                e.u64s(ids);
+            }
+            e.u32s(&p.prev);
+            e.f32(p.radius);
+        }
+        e.u64s(&self.host_ids);
+        e.u32s(&self.slot);
+        e.u64(self.frames);
+    }
+
+    /// Reads what `encode` wrote; `particles` is the number of water particles of the last
+    /// frame (the indices kept must point into it).
+    pub(crate) fn decode(d: &mut crate::io::bin::Dec, particles: usize) -> Result<HostState> {
+        let corrupt = |what: &str| Error::invalid(format!("checkpoint is corrupt: {what}"));
+        let in_range = |v: &[u32]| v.iter().all(|&k| k == NEW || (k as usize) < particles);
+        let pending = if d.bool("host frame flag")? {
+            let x = d.vec3s("host frame positions")?;
+            let v = d.vec3s("host frame velocities")?;
+            let acc = if d.bool("host forces flag")? {
+                Some(d.vec3s("host frame forces")?)
+            } else {
+                None
+            };
+            let host_ids = if d.bool("host ids flag")? {
+                Some(d.u64s("host frame ids")?)
+            } else {
+                None
+            };
+            let prev = d.u32s("host frame matches")?;
+            let radius = d.f32("host particle radius")?;
+            let n = x.len();
+            if v.len() != n
+                || acc.as_ref().is_some_and(|a| a.len() != n)
+                || host_ids.as_ref().is_some_and(|a| a.len() != n)
+                || prev.len() != n
+                || !in_range(&prev)
+            {
+                return Err(corrupt("the pending host frame's arrays do not match"));
+            }
+            Some(Pending {
+                x,
+                v,
+                acc,
+                host_ids,
+                prev,
+                radius,
+            })
+        } else {
+            None
+        };
+        let host_ids = d.u64s("host ids")?;
+        let slot = d.u32s("host slots")?;
+        if slot.len() != host_ids.len() || slot.iter().any(|&k| k as usize >= particles) {
+            return Err(corrupt("the host ids do not match the water particles"));
+        }
+        Ok(HostState {
+            pending,
+            host_ids,
+            slot,
+            frames: d.u64("host frame count")?,
+        })
+    }
+}

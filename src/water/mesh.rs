@@ -47,6 +47,8 @@ pub struct TriMesh {
     /// Whether the input was inward-facing and got flipped.
     #[cfg_attr(not(test), allow(dead_code))]
     flipped: bool,
+    /// The input as given (checkpoints rebuild the mesh from it).
+    source: (Vec<V3>, Vec<u32>),
 }
 
 /// Hot query data of one triangle.
@@ -207,7 +209,13 @@ impl TriMesh {
             hi,
             surface_eps,
             flipped,
+            source: (positions.to_vec(), indices.to_vec()),
         })
+    }
+
+    /// The vertex positions and indices it was built from.
+    pub fn source(&self) -> (&[V3], &[u32]) {
+        (&self.source.0, &self.source.1)
     }
 
     pub fn triangle_count(&self) -> usize {

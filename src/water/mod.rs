@@ -1,6 +1,7 @@
 //! FLIP water on a staggered MAC grid (the paper's Sec. 3 and Sec. 4): particles carry velocity,
 //! the grid makes it divergence free; solids, emitters, kill regions and force fields act on it.
 
+pub mod checkpoint;
 pub mod emitters;
 pub mod extrapolate;
 pub mod forces;

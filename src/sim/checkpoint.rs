@@ -1,0 +1,445 @@
+//! Checkpoints: the whole state of a simulation in one versioned, checksummed file, so that a
+//! loaded simulation steps on bit-identically.
+//!
+//! Layout: `SPUMECKP`, format version (u32), payload length (u64), FNV-1a 64 of the payload
+//! (u64), then the payload: the description, the scene and water (`water::checkpoint`), the
+//! foam (`FoamStage::encode`), the camera, scripted motions and counters. Little-endian.
+
+use super::{Animated, Simulation};
+use crate::desc::{FoamParams, SimDesc, Transfer, WaterSource};
+use crate::error::{Error, ErrorKind, Result};
+use crate::foam::FoamStage;
+use crate::io::bin::{checksum, Dec, Enc};
+use crate::math::camera::{Camera, CameraDesc, ClipDepth};
+use crate::math::motion::{Key, MatrixLayout, Track};
+use crate::sim::{EmitterId, SolidId};
+use std::io::{Read, Write};
+use std::path::Path;
+
+const MAGIC: &[u8; 8] = b"SPUMECKP";
+/// The format this library writes and reads.
+pub const CHECKPOINT_VERSION: u32 = 1;
+const HEADER: usize = 8 + 4 + 8 + 8;
+
+fn io_err(what: String, e: std::io::Error) -> Error {
+    Error::new(ErrorKind::Io, format!("{what}: {e}"))
+}
+
+fn desc(e: &mut Enc, d: &SimDesc) {
+    // Exhaustive: a new field must be saved here too.
+    let SimDesc {
+        domain_min,
+        domain_max,
+        cell_size,
+        gravity,
+        worker_count,
+        seed,
+        max_water_particles,
+        max_substeps,
+        max_cfl,
+        max_dt,
+        flip_ratio,
+        transfer,
+        particles_per_cell,
+        density,
+        pressure_tolerance,
+        max_pressure_iterations,
+        reseed,
+        particle_separation,
+        foam,
+        water_source,
+    } = d;
+    e.arr3(domain_min);
+    e.arr3(domain_max);
+    e.f32(*cell_size);
+    e.arr3(gravity);
+    e.u32(*worker_count);
+    e.u64(*seed);
+    e.u32(*max_water_particles);
+    e.u32(*max_substeps);
+    e.f32(*max_cfl);
+    e.f32(*max_dt);
+    e.f32(*flip_ratio);
+    e.u8(matches!(transfer, Transfer::Apic) as u8);
+    e.u32(*particles_per_cell);
+    e.f32(*density);
+    e.f32(*pressure_tolerance);
+    e.u32(*max_pressure_iterations);
+    e.bool(*reseed);
+    e.f32(*particle_separation);
+    e.u8(matches!(water_source, WaterSource::Host) as u8);
+    let FoamParams {
+        max_foam_particles,
+        angular_momentum,
+        alpha,
+        beta,
+        gamma,
+        inertia_k,
+        projective_spacing,
+        curvature_iterations,
+        spawn_rate,
+        weber_min,
+        weber_max,
+        lifetime,
+        momentum_gain,
+        max_screen_density,
+        spray_drag,
+        bubble_buoyancy,
+        bubble_drag,
+        cohesion,
+        support,
+        velocity_limit,
+        compare_baseline,
+        metrics,
+    } = foam;
+    e.u32(*max_foam_particles);
+    e.bool(*angular_momentum);
+    for v in [*alpha, *beta, *gamma, *inertia_k, *projective_spacing] {
+        e.f32(v);
+    }
+    e.u32(*curvature_iterations);
+    for v in [
+        *spawn_rate,
+        *weber_min,
+        *weber_max,
+        *lifetime,
+        *momentum_gain,
+    ] {
+        e.f32(v);
+    }
+    e.u32(*max_screen_density);
+    for v in [
+        *spray_drag,
+        *bubble_buoyancy,
+        *bubble_drag,
+        *cohesion,
+        *support,
+        *velocity_limit,
+    ] {
+        e.f32(v);
+    }
+    e.bool(*compare_baseline);
+    e.bool(*metrics);
+}
+
+fn get_desc(d: &mut Dec) -> Result<SimDesc> {
+    let w = "the description";
+    let mut s = SimDesc {
+        domain_min: d.arr3(w)?,
+        domain_max: d.arr3(w)?,
+        cell_size: d.f32(w)?,
+        gravity: d.arr3(w)?,
+        worker_count: d.u32(w)?,
+        seed: d.u64(w)?,
+        max_water_particles: d.u32(w)?,
+        max_substeps: d.u32(w)?,
+        max_cfl: d.f32(w)?,
+        max_dt: d.f32(w)?,
+        flip_ratio: d.f32(w)?,
+        ..Default::default()
+    };
+    s.transfer = match d.u8(w)? {
+        0 => Transfer::FlipPic,
+        1 => Transfer::Apic,
+        k => {
+            return Err(Error::invalid(format!(
+                "checkpoint is corrupt: transfer {k}"
+            )))
+        }
+    };
+    s.particles_per_cell = d.u32(w)?;
+    s.density = d.f32(w)?;
+    s.pressure_tolerance = d.f32(w)?;
+    s.max_pressure_iterations = d.u32(w)?;
+    s.reseed = d.bool(w)?;
+    s.particle_separation = d.f32(w)?;
+    s.water_source = match d.u8(w)? {
+        0 => WaterSource::Simulated,
+        1 => WaterSource::Host,
+        k => {
+            return Err(Error::invalid(format!(
+                "checkpoint is corrupt: water source {k}"
+            )))
+        }
+    };
+    let f = &mut s.foam;
+    f.max_foam_particles = d.u32(w)?;
+    f.angular_momentum = d.bool(w)?;
+    f.alpha = d.f32(w)?;
+    f.beta = d.f32(w)?;
+    f.gamma = d.f32(w)?;
+    f.inertia_k = d.f32(w)?;
+    f.projective_spacing = d.f32(w)?;
+    f.curvature_iterations = d.u32(w)?;
+    f.spawn_rate = d.f32(w)?;
+    f.weber_min = d.f32(w)?;
+    f.weber_max = d.f32(w)?;
+    f.lifetime = d.f32(w)?;
+    f.momentum_gain = d.f32(w)?;
+    f.max_screen_density = d.u32(w)?;
+    f.spray_drag = d.f32(w)?;
+    f.bubble_buoyancy = d.f32(w)?;
+    f.bubble_drag = d.f32(w)?;
+    f.cohesion = d.f32(w)?;
+    f.support = d.f32(w)?;
+    f.velocity_limit = d.f32(w)?;
+    f.compare_baseline = d.bool(w)?;
+    f.metrics = d.bool(w)?;
+    Ok(s)
+}
+
+fn camera(e: &mut Enc, c: &CameraDesc) {
+    c.view.iter().for_each(|&v| e.f32(v));
+    c.projection.iter().for_each(|&v| e.f32(v));
+    e.u8(matches!(c.layout, MatrixLayout::Transposed) as u8);
+    e.u8(match c.clip_depth {
+        ClipDepth::NegOneToOne => 0,
+        ClipDepth::ZeroToOne => 1,
+        ClipDepth::OneToZero => 2,
+    });
+    e.bool(c.ndc_y_down);
+    e.u32(c.viewport[0]);
+    e.u32(c.viewport[1]);
+}
+
+fn get_camera(d: &mut Dec) -> Result<Camera> {
+    let w = "the camera";
+    let mut view = [0f32; 16];
+    let mut projection = [0f32; 16];
+    for v in view.iter_mut().chain(projection.iter_mut()) {
+        *v = d.f32(w)?;
+    }
+    let layout = match d.u8(w)? {
+        0 => MatrixLayout::Default,
+        1 => MatrixLayout::Transposed,
+        k => return Err(Error::invalid(format!("checkpoint is corrupt: layout {k}"))),
+    };
+    let clip_depth = match d.u8(w)? {
+        0 => ClipDepth::NegOneToOne,
+        1 => ClipDepth::ZeroToOne,
+        2 => ClipDepth::OneToZero,
+        k => {
+            return Err(Error::invalid(format!(
+                "checkpoint is corrupt: clip depth {k}"
+            )))
+        }
+    };
+    let desc = CameraDesc {
+        view,
+        projection,
+        layout,
+        clip_depth,
+        ndc_y_down: d.bool(w)?,
+        viewport: [d.u32(w)?, d.u32(w)?],
+    };
+    Camera::new(desc)
+}
+
+fn track(e: &mut Enc, t: &Track) {
+    match t {
+        Track::Spin {
+            base,
+            pivot,
+            axis,
+            rate,
+            start,
+        } => {
+            e.u8(0);
+            e.iso(base);
+            e.vec3(pivot);
+            e.vec3(axis);
+            e.f32(*rate);
+            e.f32(*start);
+        }
+        Track::Keys { base, center, keys } => {
+            e.u8(1);
+            e.iso(base);
+            e.vec3(center);
+            e.len(keys.len());
+            for k in keys {
+                e.f32(k.time);
+                e.vec3(&k.offset);
+                e.quat(&k.rotation);
+            }
+        }
+    }
+}
+
+fn get_track(d: &mut Dec) -> Result<Track> {
+    let w = "a scripted motion";
+    Ok(match d.u8(w)? {
+        0 => Track::Spin {
+            base: d.iso(w)?,
+            pivot: d.vec3(w)?,
+            axis: d.vec3(w)?,
+            rate: d.f32(w)?,
+            start: d.f32(w)?,
+        },
+        1 => {
+            let base = d.iso(w)?;
+            let center = d.vec3(w)?;
+            let n = d.len(32, w)?;
+            let keys = (0..n)
+                .map(|_| {
+                    Ok(Key {
+                        time: d.f32(w)?,
+                        offset: d.vec3(w)?,
+                        rotation: d.quat(w)?,
+                    })
+                })
+                .collect::<Result<_>>()?;
+            Track::Keys { base, center, keys }
+        }
+        k => {
+            return Err(Error::invalid(format!(
+                "checkpoint is corrupt: motion kind {k}"
+            )))
+        }
+    })
+}
+
+impl Simulation {
+    /// Writes the whole state to `w` (see the module's layout).
+    pub fn save_to_writer(&self, w: &mut impl Write) -> Result<()> {
+        let mut e = Enc::default();
+        desc(&mut e, &self.desc);
+        self.water.encode(&mut e);
+        self.foam.encode(&mut e);
+        e.f32(self.last_dt);
+        e.u32(self.next_object);
+        e.bool(self.guard_on);
+        e.bool(self.camera.is_some());
+        if let Some(c) = &self.camera {
+            camera(&mut e, &c.desc);
+        }
+        e.len(self.tracks.len());
+        for (what, t) in &self.tracks {
+            match what {
+                Animated::Solid(id) => {
+                    e.u8(0);
+                    e.u32(id.0);
+                }
+                Animated::Emitter(id) => {
+                    e.u8(1);
+                    e.u32(id.0);
+                }
+            }
+            track(&mut e, t);
+        }
+        let payload = e.0;
+        let mut head = Vec::with_capacity(HEADER);
+        head.extend_from_slice(MAGIC);
+        head.extend_from_slice(&CHECKPOINT_VERSION.to_le_bytes());
+        head.extend_from_slice(&(payload.len() as u64).to_le_bytes());
+        head.extend_from_slice(&checksum(&payload).to_le_bytes());
+        w.write_all(&head)
+            .and_then(|_| w.write_all(&payload))
+            .map_err(|e| io_err("could not write the checkpoint".into(), e))
+    }
+
+    /// Writes a checkpoint file: into `path.tmp`, then renamed over `path`, so `path` is always
+    /// a whole checkpoint (the old one or the new one).
+    pub fn save(&self, path: impl AsRef<Path>) -> Result<()> {
+        let path = path.as_ref();
+        let mut tmp = path.as_os_str().to_owned();
+        tmp.push(".tmp");
+        let tmp = std::path::PathBuf::from(tmp);
+        let r = (|| {
+            let mut f = std::fs::File::create(&tmp)
+                .map_err(|e| io_err(format!("could not create {}", tmp.display()), e))?;
+            self.save_to_writer(&mut f)?;
+            f.sync_all()
+                .map_err(|e| io_err(format!("could not write {}", tmp.display()), e))?;
+            std::fs::rename(&tmp, path).map_err(|e| {
+                io_err(
+                    format!("could not rename {} to {}", tmp.display(), path.display()),
+                    e,
+                )
+            })
+        })();
+        if r.is_err() {
+            let _ = std::fs::remove_file(&tmp);
+        }
+        r
+    }
+
+    /// Reads a checkpoint written by `save_to_writer`. A short, corrupted or newer-version
+    /// stream is an `InvalidArgument` error naming what is wrong (a read failure: `Io`); nothing
+    /// is half-loaded.
+    pub fn load_from_reader(r: &mut impl Read) -> Result<Simulation> {
+        let mut buf = Vec::new();
+        r.read_to_end(&mut buf)
+            .map_err(|e| io_err("could not read the checkpoint".into(), e))?;
+        if buf.len() < HEADER || &buf[..8] != MAGIC {
+            return Err(Error::invalid(
+                "not a spume checkpoint (no SPUMECKP header)",
+            ));
+        }
+        let version = u32::from_le_bytes(buf[8..12].try_into().unwrap());
+        if version != CHECKPOINT_VERSION {
+            return Err(Error::invalid(format!(
+                "checkpoint format {version} is {} than this library's ({CHECKPOINT_VERSION}): {}",
+                if version > CHECKPOINT_VERSION {
+                    "newer"
+                } else {
+                    "other"
+                },
+                "load it with the spume that wrote it"
+            )));
+        }
+        let len = u64::from_le_bytes(buf[12..20].try_into().unwrap());
+        let sum = u64::from_le_bytes(buf[20..28].try_into().unwrap());
+        let payload = &buf[HEADER..];
+        if payload.len() as u64 != len {
+            return Err(Error::invalid(format!(
+                "checkpoint is truncated or has trailing bytes: the header says {len} bytes of data, there are {}",
+                payload.len()
+            )));
+        }
+        if checksum(payload) != sum {
+            return Err(Error::invalid(
+                "checkpoint is corrupt: its checksum does not match its data",
+            ));
+        }
+        let mut d = Dec::new(payload);
+        let desc = get_desc(&mut d)?;
+        let mut sim = Simulation::new(desc)?;
+        sim.water.decode(&sim.exec, &mut d)?;
+        sim.foam = FoamStage::decode(&mut d)?;
+        sim.last_dt = d.f32("last dt")?;
+        sim.next_object = d.u32("next object id")?;
+        sim.guard_on = d.bool("guard flag")?;
+        if d.bool("camera flag")? {
+            sim.camera = Some(get_camera(&mut d)?);
+        }
+        let n = d.len(2, "scripted motions")?;
+        for _ in 0..n {
+            let what = match d.u8("motion target")? {
+                0 => Animated::Solid(SolidId(d.u32("solid id")?)),
+                1 => Animated::Emitter(EmitterId(d.u32("emitter id")?)),
+                k => return Err(Error::invalid(format!("checkpoint is corrupt: target {k}"))),
+            };
+            sim.tracks.push((what, get_track(&mut d)?));
+        }
+        if !d.done() {
+            return Err(Error::invalid(
+                "checkpoint is corrupt: data left after the last field",
+            ));
+        }
+        // The last step's figures are not saved, only where it stands.
+        sim.stats.step = sim.water.steps;
+        sim.stats.time = sim.water.time;
+        sim.stats.water.particles = sim.water.p.len() as u32;
+        sim.stats.foam.count = sim.foam.set.len() as u32;
+        Ok(sim)
+    }
+
+    /// Reads a checkpoint file (see `load_from_reader`).
+    pub fn load(path: impl AsRef<Path>) -> Result<Simulation> {
+        let path = path.as_ref();
+        let mut f = std::fs::File::open(path)
+            .map_err(|e| io_err(format!("could not open {}", path.display()), e))?;
+        Simulation::load_from_reader(&mut f)
+            .map_err(|e| Error::new(e.kind, format!("{}: {}", path.display(), e.message)))
+    }
+}

@@ -1,0 +1,284 @@
+//! Checkpoints (issue 14, item 1): a loaded simulation steps on bit-identically; broken files
+//! are refused with a message naming what is wrong.
+
+use spume::math::camera::{look_at, Camera};
+use spume::math::motion::Track;
+use spume::math::{Isometry3, Vec3};
+use spume::{
+    EmitterDesc, EmitterShape, ErrorKind, FoamParams, ForceField, SimDesc, Simulation, Vortex,
+    WaterSource,
+};
+
+/// Everything at once: solids (a sphere, a scripted box, a moving mesh), an emitter, a kill box,
+/// a vortex, a camera and the comparison foam set (angular momentum on, the default).
+fn busy() -> Simulation {
+    let mut sim = Simulation::new(SimDesc {
+        domain_max: [1.0, 0.5, 0.5],
+        cell_size: 1.0 / 24.0,
+        worker_count: 2,
+        seed: 9,
+        foam: FoamParams {
+            compare_baseline: true,
+            ..Default::default()
+        },
+        ..Default::default()
+    })
+    .unwrap();
+    sim.add_fluid_box([0.0, 0.0, 0.0], [0.35, 0.3, 0.5], [0.0; 3])
+        .unwrap();
+    sim.add_solid_sphere([0.7, 0.06, 0.25], 0.06).unwrap();
+    let paddle = sim
+        .add_solid_box([-0.1, 0.0, -0.02], [0.1, 0.15, 0.02])
+        .unwrap();
+    sim.animate_solid(
+        paddle,
+        Track::Spin {
+            base: Isometry3::translation(0.5, 0.0, 0.25),
+            pivot: Vec3::new(0.5, 0.0, 0.25),
+            axis: Vec3::y(),
+            rate: 2.0,
+            start: 0.0,
+        },
+    )
+    .unwrap();
+    sim.add_emitter(EmitterDesc {
+        shape: EmitterShape::Sphere { radius: 0.04 },
+        transform: Isometry3::translation(0.2, 0.4, 0.25),
+        velocity: Vec3::new(1.0, 0.0, 0.0),
+        rate: 0.003,
+        ..Default::default()
+    })
+    .unwrap();
+    sim.add_kill_box([0.9, 0.25, 0.0], [1.0, 0.5, 0.5]).unwrap();
+    // A triangle mesh (a tetrahedron), moved with the host's transform calls.
+    let tet = [
+        [0.0, 0.0, 0.0],
+        [0.12, 0.0, 0.0],
+        [0.0, 0.12, 0.0],
+        [0.0, 0.0, 0.12],
+    ];
+    let mesh = sim
+        .add_solid_mesh(&tet, &[0, 2, 1, 0, 1, 3, 1, 2, 3, 0, 3, 2])
+        .unwrap();
+    sim.place_solid(mesh, Isometry3::translation(0.8, 0.0, 0.3))
+        .unwrap();
+    sim.set_solid_transform(mesh, Isometry3::translation(0.78, 0.0, 0.3))
+        .unwrap();
+    sim.add_force_field(ForceField::Vortex(Vortex {
+        center: Vec3::new(0.5, 0.0, 0.25),
+        swirl: 2.0,
+        ..Default::default()
+    }))
+    .unwrap();
+    let cam = look_at(
+        [0.5, 0.6, 1.6].into(),
+        [0.5, 0.15, 0.25].into(),
+        Vec3::y(),
+        50f32.to_radians(),
+        0.05,
+        10.0,
+        [160, 120],
+    )
+    .and_then(Camera::new)
+    .unwrap();
+    sim.set_camera(cam);
+    sim
+}
+
+fn bytes_of(sim: &Simulation) -> Vec<u8> {
+    let mut v = Vec::new();
+    sim.save_to_writer(&mut v).unwrap();
+    v
+}
+
+fn load_err(bytes: &[u8]) -> spume::Error {
+    match Simulation::load_from_reader(&mut &bytes[..]) {
+        Ok(_) => panic!("a broken checkpoint was loaded"),
+        Err(e) => e,
+    }
+}
+
+#[test]
+fn a_loaded_simulation_steps_on_bit_identically() {
+    let mut sim = busy();
+    for _ in 0..25 {
+        sim.step(1.0 / 60.0).unwrap();
+    }
+    assert!(!sim.foam().is_empty());
+    let saved = bytes_of(&sim);
+    let mut resumed = Simulation::load_from_reader(&mut &saved[..]).unwrap();
+    assert_eq!(resumed.state_hash(), sim.state_hash());
+    // The loaded one saves to the same bytes.
+    assert!(bytes_of(&resumed) == saved);
+    for _ in 0..25 {
+        sim.step(1.0 / 60.0).unwrap();
+        resumed.step(1.0 / 60.0).unwrap();
+    }
+    assert_eq!(resumed.state_hash(), sim.state_hash());
+    assert!(resumed.water().positions == sim.water().positions);
+    assert!(resumed.foam() == sim.foam());
+    assert!(resumed.baseline_foam() == sim.baseline_foam());
+    println!(
+        "{} bytes, {} water, {} foam",
+        saved.len(),
+        sim.water_count(),
+        sim.foam().len()
+    );
+}
+
+#[test]
+fn files_are_written_whole_and_read_back() {
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("checkpoint");
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("sim.spumeckp");
+    let mut sim = busy();
+    sim.step(1.0 / 60.0).unwrap();
+    sim.save(&path).unwrap();
+    assert!(!dir.join("sim.spumeckp.tmp").exists());
+    let back = Simulation::load(&path).unwrap();
+    assert_eq!(back.state_hash(), sim.state_hash());
+    let e = Simulation::load(dir.join("missing.spumeckp"))
+        .err()
+        .unwrap();
+    assert_eq!(e.kind, ErrorKind::Io);
+    assert!(e.message.contains("missing.spumeckp"), "{}", e.message);
+    let e = sim.save(dir.join("no/such/dir/x")).unwrap_err();
+    assert_eq!(e.kind, ErrorKind::Io);
+}
+
+#[test]
+fn broken_checkpoints_are_refused_with_what_is_wrong() {
+    let mut sim = busy();
+    sim.step(1.0 / 60.0).unwrap();
+    let good = bytes_of(&sim);
+    let cases: Vec<(Vec<u8>, &str)> = vec![
+        (good[..good.len() - 7].to_vec(), "truncated"),
+        (good[..10].to_vec(), "not a spume checkpoint"),
+        (
+            b"hello world, this is not it at all".to_vec(),
+            "not a spume checkpoint",
+        ),
+        (
+            {
+                let mut b = good.clone();
+                b[good.len() / 2] ^= 0x40;
+                b
+            },
+            "checksum",
+        ),
+        (
+            {
+                let mut b = good.clone();
+                b[8] = 2;
+                b
+            },
+            "newer",
+        ),
+        (
+            {
+                let mut b = good.clone();
+                b.push(0);
+                b
+            },
+            "trailing",
+        ),
+    ];
+    for (bytes, want) in cases {
+        let e = load_err(&bytes);
+        assert_eq!(e.kind, ErrorKind::InvalidArgument);
+        assert!(e.message.contains(want), "want `{want}`: {}", e.message);
+    }
+    // Every truncation point is refused, none panics.
+    for cut in (0..good.len()).step_by(good.len() / 97 + 1) {
+        let _ = load_err(&good[..cut]);
+    }
+}
+
+/// Hands `own`'s water to `host` (ids always; forces every other frame).
+fn feed(own: &Simulation, host: &mut Simulation, forces: bool) {
+    let w = own.water();
+    let x: Vec<[f32; 3]> = w.positions.iter().map(|p| (*p).into()).collect();
+    let v: Vec<[f32; 3]> = w.velocities.iter().map(|p| (*p).into()).collect();
+    let f: Vec<[f32; 3]> = w.forces.iter().map(|p| (*p).into()).collect();
+    host.set_water_particles(&spume::WaterInput {
+        positions: &x,
+        velocities: &v,
+        ids: Some(w.ids),
+        forces: forces.then_some(&f[..]),
+        ..Default::default()
+    })
+    .unwrap();
+}
+
+#[test]
+fn host_water_steps_on_bit_identically() {
+    let mut own = busy();
+    let mut host = Simulation::new(SimDesc {
+        water_source: WaterSource::Host,
+        ..own.desc().clone()
+    })
+    .unwrap();
+    host.set_camera(*own.camera().unwrap());
+    for i in 0..20 {
+        own.step(1.0 / 60.0).unwrap();
+        // Frame 7 is not handed over: the water holds still.
+        if i != 7 {
+            feed(&own, &mut host, i % 2 == 0);
+        }
+        host.step(1.0 / 60.0).unwrap();
+    }
+    assert!(!host.foam().is_empty());
+    // Saved with a frame handed over and not yet stepped.
+    own.step(1.0 / 60.0).unwrap();
+    feed(&own, &mut host, true);
+    let saved = bytes_of(&host);
+    let mut resumed = Simulation::load_from_reader(&mut &saved[..]).unwrap();
+    assert_eq!(resumed.state_hash(), host.state_hash());
+    assert!(bytes_of(&resumed) == saved);
+    let at_save = host.state_hash();
+    for i in 0..20 {
+        if i > 0 {
+            own.step(1.0 / 60.0).unwrap();
+            feed(&own, &mut host, i % 3 == 0);
+            feed(&own, &mut resumed, i % 3 == 0);
+        }
+        host.step(1.0 / 60.0).unwrap();
+        resumed.step(1.0 / 60.0).unwrap();
+    }
+    assert_ne!(host.state_hash(), at_save);
+    assert_eq!(resumed.state_hash(), host.state_hash());
+    assert!(resumed.water().positions == host.water().positions);
+    assert!(resumed.water().prev_velocities == host.water().prev_velocities);
+    assert!(resumed.water_angular_velocities() == host.water_angular_velocities());
+    assert!(resumed.foam() == host.foam());
+    // A loaded host-water simulation still refuses scene calls.
+    assert!(resumed.add_solid_sphere([0.5, 0.2, 0.2], 0.05).is_err());
+}
+
+#[test]
+fn a_failed_save_leaves_no_file_behind() {
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("checkpoint_fail");
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(dir.join("taken")).unwrap();
+    std::fs::write(dir.join("taken/keep"), b"x").unwrap();
+    let sim = busy();
+    // The rename fails: the path is a directory that is not empty.
+    let e = sim.save(dir.join("taken")).unwrap_err();
+    assert_eq!(e.kind, ErrorKind::Io);
+    assert!(e.message.contains("rename"), "{}", e.message);
+    assert!(!dir.join("taken.tmp").exists());
+    assert!(dir.join("taken/keep").exists());
+    // The directory does not exist: nothing is created.
+    let e = sim.save(dir.join("no/such/x.spumeckp")).unwrap_err();
+    assert_eq!(e.kind, ErrorKind::Io);
+    assert!(e.message.contains("x.spumeckp.tmp"), "{}", e.message);
+    assert!(!dir.join("no").exists());
+    // A good save leaves its file and no .tmp.
+    let path = dir.join("sim.spumeckp");
+    sim.save(&path).unwrap();
+    let names: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    assert_eq!(names.len(), 2, "{names:?}");
+}
