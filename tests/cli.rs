@@ -76,6 +76,8 @@ fn every_subcommand_has_help_with_its_options() {
                 "--threads",
                 "--viewport",
                 "--no-animation",
+                "--checkpoint-every",
+                "--resume",
             ],
         ),
         ("scenes", &["--help"]),

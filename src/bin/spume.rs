@@ -16,6 +16,8 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::Instant;
 
+#[path = "spume/resume.rs"]
+mod resume;
 #[path = "spume/soak.rs"]
 mod soak;
 
@@ -61,7 +63,11 @@ compare_NNNN.png: with | without) and prints both sets' measures. With PNG outpu
 animation.png (an APNG of every frame at the run's fps; the side-by-side with --compare) is
 written too, unless --no-animation. --viewport WxH renders (and finds foam) at another size: the
 vertical view is kept, the screen maps follow the viewport.
-Ctrl-C finishes the current frame and stops (exit 130); every file written is complete.";
+Ctrl-C finishes the current frame and stops (exit 130); every file written is complete.
+--checkpoint-every K saves the whole simulation to DIR/checkpoint.spumeckp after every K-th frame
+(and when Ctrl-C stops the run), with the run's settings in DIR/resume.toml; `spume run --resume
+DIR` continues from the last checkpoint: the frames after it, stats.jsonl and animation.png come
+out as an uninterrupted run writes them (stats.jsonl's timings aside).";
 
 const FOAM_HELP: &str = "\
 foam adds foam to a water cache on disk, one step per cache frame: <CACHE> is a directory of PLY
@@ -136,8 +142,8 @@ impl From<Color> for ColorMode {
 #[derive(Args)]
 struct RunArgs {
     /// A preset (`spume scenes` lists them) or a scene file
-    #[arg(value_name = "PRESET|SCENE.toml")]
-    scene: String,
+    #[arg(value_name = "PRESET|SCENE.toml", required_unless_present = "resume")]
+    scene: Option<String>,
     #[command(flatten)]
     size: SizeArgs,
     /// Frames to run [default: the scene's]
@@ -178,6 +184,15 @@ struct RunArgs {
     /// No animation.png
     #[arg(long)]
     no_animation: bool,
+    /// Save a checkpoint every K frames, for --resume
+    #[arg(long, value_name = "K", value_parser = clap::value_parser!(u32).range(1..))]
+    checkpoint_every: Option<u32>,
+    /// Continue the run in DIR from its last checkpoint, with that run's settings
+    #[arg(long, value_name = "DIR", conflicts_with_all = [
+        "scene", "size_choice", "frames", "fps", "out", "png", "ply", "maps", "compare", "color",
+        "threads", "viewport", "no_animation", "checkpoint_every",
+    ])]
+    resume: Option<PathBuf>,
 }
 
 #[derive(Args)]
@@ -334,7 +349,13 @@ fn run(a: RunArgs) -> Result<i32, String> {
         threads,
         viewport,
         no_animation,
+        checkpoint_every,
+        resume,
     } = a;
+    if let Some(dir) = resume {
+        return resume_run(&dir);
+    }
+    let what = what.expect("clap requires a scene without --resume");
     let size_given = size.name();
     let scene = Scene::load(&what).map_err(e2s)?;
     // --preview is the default where the scene defines it.
@@ -426,6 +447,28 @@ fn run(a: RunArgs) -> Result<i32, String> {
         sim.worker_count(),
         out.display()
     );
+    // A checkpoint of an earlier run here is not this run's.
+    for f in [resume::CHECKPOINT, resume::SETTINGS] {
+        let _ = std::fs::remove_file(out.join(f));
+    }
+    if let Some(k) = checkpoint_every {
+        resume::Settings {
+            scene: scene.name().to_string(),
+            frames: run.frames,
+            fps: run.fps,
+            steps_per_frame,
+            dt,
+            png: outputs.png,
+            ply: outputs.ply,
+            maps: outputs.maps,
+            water_ply: outputs.water_ply,
+            color: mode.name().to_string(),
+            animation: !no_animation,
+            compare,
+            checkpoint_every: k,
+        }
+        .write(&out)?;
+    }
     let frames = Frames {
         out: &out,
         count: run.frames,
@@ -434,11 +477,79 @@ fn run(a: RunArgs) -> Result<i32, String> {
         mode,
         animation: !no_animation,
         compare,
+        first: 1,
+        checkpoint_every,
     };
     frame_loop(sim, &frames, |sim, _| {
         (0..steps_per_frame)
             .map(|_| sim.step(dt).copied().map_err(e2s))
             .collect()
+    })
+}
+
+/// `spume run --resume DIR`: the run's settings from DIR/resume.toml, the simulation from its
+/// checkpoint, then the frames after it.
+fn resume_run(dir: &Path) -> Result<i32, String> {
+    let s = resume::Settings::read(dir)?;
+    let ckp = resume::checkpoint_path(dir);
+    if !ckp.exists() {
+        return Err(format!(
+            "--resume: no checkpoint in {} yet (the run stopped before frame {}): run it again",
+            dir.display(),
+            s.checkpoint_every
+        ));
+    }
+    let mut sim = Simulation::load(&ckp).map_err(e2s)?;
+    let step = sim.stats().step;
+    let done = (step / s.steps_per_frame as u64) as u32;
+    if step % s.steps_per_frame as u64 != 0 || done > s.frames {
+        return Err(format!(
+            "--resume: {} is at step {step}, not the end of a frame of {} ({} steps of {} frames)",
+            ckp.display(),
+            dir.join(resume::SETTINGS).display(),
+            s.steps_per_frame,
+            s.frames
+        ));
+    }
+    if done == s.frames {
+        eprintln!(
+            "{}: the checkpoint is at the last frame ({done}): nothing left to run",
+            s.scene
+        );
+        return Ok(0);
+    }
+    if s.maps {
+        std::fs::create_dir_all(dir.join("maps"))
+            .map_err(|e| format!("cannot create {}/maps: {e}", dir.display()))?;
+    }
+    let mode: ColorMode = s.color.parse().map_err(e2s)?;
+    eprintln!(
+        "{}: resumed at frame {done} of {} (step {step}, {} water particles), {} workers -> {}",
+        s.scene,
+        s.frames,
+        sim.water_count(),
+        sim.worker_count(),
+        dir.display()
+    );
+    let frames = Frames {
+        out: dir,
+        count: s.frames,
+        fps: s.fps,
+        outputs: Outputs {
+            png: s.png,
+            ply: s.ply,
+            maps: s.maps,
+            water_ply: s.water_ply,
+        },
+        mode,
+        animation: s.animation,
+        compare: s.compare,
+        first: done + 1,
+        checkpoint_every: Some(s.checkpoint_every),
+    };
+    let (n, dt) = (s.steps_per_frame, s.dt);
+    frame_loop(&mut sim, &frames, |sim, _| {
+        (0..n).map(|_| sim.step(dt).copied().map_err(e2s)).collect()
     })
 }
 
@@ -451,6 +562,10 @@ struct Frames<'a> {
     mode: ColorMode,
     animation: bool,
     compare: bool,
+    /// The first frame to run (after `first - 1` frames written by an earlier run).
+    first: u32,
+    /// Save `out/checkpoint.spumeckp` after every K-th frame and when stopped.
+    checkpoint_every: Option<u32>,
 }
 
 /// Runs `f.count` frames (`advance` steps the simulation through one), writing each frame's files,
@@ -473,7 +588,16 @@ fn frame_loop(
         });
     }
 
-    let mut stats_file = std::fs::File::create(out.join("stats.jsonl"))
+    // A resumed run keeps the lines of the frames before it.
+    if run.first > 1 {
+        resume::trim_stats(out, run.first - 1)?;
+    }
+    let mut stats_file = std::fs::OpenOptions::new()
+        .create(true)
+        .append(run.first > 1)
+        .write(true)
+        .truncate(run.first == 1)
+        .open(out.join("stats.jsonl"))
         .map_err(|e| format!("cannot write {}/stats.jsonl: {e}", out.display()))?;
     let tty = std::io::stderr().is_terminal();
     let bar = if tty {
@@ -490,7 +614,7 @@ fn frame_loop(
         ProgressBar::hidden()
     };
     let t_run = Instant::now();
-    let mut written = 0;
+    let mut written = run.first - 1;
     // The measures of the last second of frames, for the table of a --compare run.
     let keep = (run.fps.round() as usize).max(1);
     let mut recent: std::collections::VecDeque<(FoamMetrics, Option<FoamMetrics>)> =
@@ -501,7 +625,17 @@ fn frame_loop(
         .then(|| Animation::new(&out.join("animation.png"), run.count, run.fps))
         .transpose()
         .map_err(e2s)?;
-    for frame in 1..=run.count {
+    if let Some(a) = anim.as_mut() {
+        let name = if run.compare { "compare" } else { "frame" };
+        resume::replay_frames(a, out, name, run.first - 1)?;
+    }
+    let save = |sim: &Simulation| -> Result<(), String> {
+        sim.save(resume::checkpoint_path(out)).map_err(e2s)
+    };
+    if run.first > 1 {
+        bar.set_position(run.first as u64 - 1);
+    }
+    for frame in run.first..=run.count {
         let t_frame = Instant::now();
         let steps = advance(sim, frame)?;
         write_frame(sim, out, frame, outputs, mode, anim.as_mut())?;
@@ -520,6 +654,13 @@ fn frame_loop(
         .and_then(|_| stats_file.flush())
         .map_err(|e| format!("cannot write stats.jsonl: {e}"))?;
         written = frame;
+        // After the frame's files: a checkpoint at frame f means frames 1..=f are complete.
+        let stopping = stop.load(Ordering::SeqCst);
+        if let Some(k) = run.checkpoint_every {
+            if frame % k == 0 || (stopping && frame < run.count) {
+                save(sim)?;
+            }
+        }
         let msg = format!(
             "water {}  foam {}  {:.2} s/frame",
             sim.water_count(),
@@ -530,10 +671,11 @@ fn frame_loop(
             bar.set_position(frame as u64);
             bar.set_message(msg);
         } else if frame == run.count || frame % (run.count / 10).max(1) == 0 {
-            let left = t_run.elapsed().as_secs_f64() / frame as f64 * (run.count - frame) as f64;
+            let done = (frame + 1 - run.first) as f64;
+            let left = t_run.elapsed().as_secs_f64() / done * (run.count - frame) as f64;
             eprintln!("frame {frame}/{}  {msg}  ETA {left:.0} s", run.count);
         }
-        if stop.load(Ordering::SeqCst) {
+        if stopping {
             break;
         }
     }
@@ -542,11 +684,13 @@ fn frame_loop(
     }
     bar.finish_and_clear();
     let total = t_run.elapsed().as_secs_f64();
+    // Frames run by this process (a resumed run starts after its checkpoint).
+    let ran = (written + 1).saturating_sub(run.first);
     eprintln!(
         "{} frames in {:.1} s ({:.2} s/frame), peak RSS {:.0} MB, {} foam particles at the end",
-        written,
+        ran,
         total,
-        total / written.max(1) as f64,
+        total / ran.max(1) as f64,
         spume::stats::peak_rss_mb(),
         sim.foam().len()
     );
@@ -558,6 +702,9 @@ fn frame_loop(
             "interrupted: frames 1..={written} are complete in {}",
             out.display()
         );
+        if run.checkpoint_every.is_some() {
+            eprintln!("continue with: spume run --resume {}", out.display());
+        }
         return Ok(130);
     }
     Ok(0)
@@ -1167,6 +1314,8 @@ fn foam(a: FoamArgs) -> Result<i32, String> {
         mode,
         animation: !no_animation,
         compare,
+        first: 1,
+        checkpoint_every: None,
     };
     let (lo, hi) = (desc.domain_min, sim.domain_max());
     let radius = radius.unwrap_or(0.0);
