@@ -102,7 +102,8 @@ fn cpp_binding_test_program_passes() {
         // Without cargo's LD_LIBRARY_PATH, which the loader searches before the rpath (stale copies).
         Command::new(&exe)
             .env_remove("LD_LIBRARY_PATH")
-            .env("SPUME_SOURCE_DIR", root()),
+            .env("SPUME_SOURCE_DIR", root())
+            .env("SPUME_TEST_TMPDIR", &dir),
         "could not run the compiled C++ test",
     );
     println!("{}", show(&out));

@@ -153,7 +153,8 @@ fn broken_checkpoints_are_refused_with_what_is_wrong() {
     let good = bytes_of(&sim);
     let cases: Vec<(Vec<u8>, &str)> = vec![
         (good[..good.len() - 7].to_vec(), "truncated"),
-        (good[..10].to_vec(), "not a spume checkpoint"),
+        (good[..10].to_vec(), "shorter than its 28-byte header"),
+        (Vec::new(), "not a spume checkpoint"),
         (
             b"hello world, this is not it at all".to_vec(),
             "not a spume checkpoint",

@@ -402,6 +402,15 @@ public:
         detail::check(spume_sim_create_from_scene_file(path.c_str(), size, &s), nullptr);
         return Simulation(s);
     }
+    /// Creates a simulation from a checkpoint written by save(); it steps on bit for bit as the
+    /// saved one would have. Throws spume::Error naming what is wrong with the file.
+    static Simulation load(const std::string& path) {
+        SpumeSim* s = nullptr;
+        detail::check(spume_sim_load(path.c_str(), &s), nullptr);
+        return Simulation(s);
+    }
+    /// Writes the whole state to a checkpoint file (through path.tmp and a rename).
+    void save(const std::string& path) const { check(spume_sim_save(sim_, path.c_str())); }
     /// Destroys the simulation.
     ~Simulation() { spume_sim_destroy(sim_); }
     Simulation(const Simulation&) = delete;

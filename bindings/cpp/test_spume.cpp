@@ -11,6 +11,9 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
 #include <string>
 #include <type_traits>
 #include <vector>
@@ -190,6 +193,39 @@ void host_water() {
                  [&] { own.set_water_particles(lat.x, lat.v, lat.ids); });
     expect(own.last_error().find("runs its own water") != std::string::npos,
            "the message says it runs its own water");
+}
+
+// Checkpoints: save, load into a new handle, both step on identically; a bad file throws.
+void checkpoint(const spume::SimDesc& desc) {
+    std::printf("checkpoints:\n");
+    const char* tmp = std::getenv("SPUME_TEST_TMPDIR");
+    const std::string dir = tmp ? tmp : std::filesystem::temp_directory_path().string();
+    std::filesystem::create_directories(dir);
+    const std::string path = dir + "/cpp_checkpoint.spumeckp";
+    spume::Simulation a(desc);
+    a.add_fluid_box({0, 0, 0}, {0.2f, 0.3f, 0.5f});
+    a.add_solid_sphere({0.35f, 0.05f, 0.25f}, 0.05f);
+    for (int i = 0; i < 10; ++i) a.step(1.0f / 60.0f);
+    a.save(path);
+    spume::Simulation b = spume::Simulation::load(path);
+    expect(b.stats().step == 10, "the loaded simulation is at step 10");
+    for (int i = 0; i < 10; ++i) {
+        a.step(1.0f / 60.0f);
+        b.step(1.0f / 60.0f);
+    }
+    const spume::WaterView wa = a.water(), wb = b.water();
+    expect(wa.count() == wb.count() && wa.count() > 0 &&
+               std::memcmp(wa.positions(), wb.positions(), 12 * wa.count()) == 0,
+           "the loaded simulation steps on bit for bit");
+    {
+        std::ofstream cut(path, std::ios::binary | std::ios::trunc);
+        cut << "SPUMECKP";
+    }
+    expect_error(SPUME_ERR_INVALID_ARGUMENT, "a cut checkpoint",
+                 [&] { spume::Simulation::load(path); });
+    expect_error(SPUME_ERR_IO, "a missing checkpoint",
+                 [&] { spume::Simulation::load(dir + "/no-such.spumeckp"); });
+    std::remove(path.c_str());
 }
 
 void run() {
@@ -385,6 +421,7 @@ void run() {
     expect(other.stats().step == 22, "move assignment");
 
     host_water();
+    checkpoint(desc);
 
     // Scene files: the preset copies in scenes/ load; a missing file throws with its name.
     const char* root = std::getenv("SPUME_SOURCE_DIR");

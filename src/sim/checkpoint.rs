@@ -370,6 +370,13 @@ impl Simulation {
         let mut buf = Vec::new();
         r.read_to_end(&mut buf)
             .map_err(|e| io_err("could not read the checkpoint".into(), e))?;
+        let n = buf.len().min(8);
+        if buf.len() < HEADER && n > 0 && buf[..n] == MAGIC[..n] {
+            return Err(Error::invalid(format!(
+                "checkpoint is truncated: {} bytes, shorter than its {HEADER}-byte header",
+                buf.len()
+            )));
+        }
         if buf.len() < HEADER || &buf[..8] != MAGIC {
             return Err(Error::invalid(
                 "not a spume checkpoint (no SPUMECKP header)",

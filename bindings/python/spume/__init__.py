@@ -404,6 +404,8 @@ _sim_create = _fn("spume_sim_create", _u32, _P(SimDesc), _P(ctypes.c_void_p))
 _sim_destroy = _fn("spume_sim_destroy", None, _sim_p)
 _sim_create_from_scene_file = _fn("spume_sim_create_from_scene_file", _u32, ctypes.c_char_p,
                                   ctypes.c_char_p, _P(ctypes.c_void_p))
+_sim_save = _fn("spume_sim_save", _u32, _sim_p, ctypes.c_char_p)
+_sim_load = _fn("spume_sim_load", _u32, ctypes.c_char_p, _P(ctypes.c_void_p))
 _add_fluid_box = _fn("spume_sim_add_fluid_box", _u32, _sim_p, _pf, _pf, _pf)
 _add_solid_box = _fn("spume_sim_add_solid_box", _u32, _sim_p, _pf, _pf, _pu32)
 _add_solid_sphere = _fn("spume_sim_add_solid_sphere", _u32, _sim_p, _pf, _flt, _pu32)
@@ -912,6 +914,26 @@ class Simulation:
             ctypes.byref(handle)))
         self._handle = handle
         return self
+
+    @classmethod
+    def load(cls, path):
+        """Creates a simulation from a checkpoint written by save(); stepping it gives bit for bit
+        what the saved one would have. SpumeError (IO, INVALID_ARGUMENT) names what is wrong with
+        the file: missing, not a checkpoint, truncated, corrupted, a newer format."""
+        self = cls.__new__(cls)
+        self._handle = None
+        self._mutations = 0
+        self._log = None
+        self._lock = threading.RLock()
+        self.desc = None
+        handle = ctypes.c_void_p()
+        _check(_sim_load(os.fsencode(path), ctypes.byref(handle)))
+        self._handle = handle
+        return self
+
+    def save(self, path):
+        """Writes the whole state to a checkpoint file (through path.tmp and a rename)."""
+        self._call(_sim_save, os.fsencode(path))
 
     # -- lifetime
 

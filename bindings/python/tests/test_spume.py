@@ -667,6 +667,37 @@ class TestSceneFile(Errors):
             shutil.rmtree(d)
 
 
+class TestCheckpoint(Errors):
+    def test_save_load_steps_on_identically_and_bad_files_are_refused(self):
+        d = tempfile.mkdtemp(dir=os.environ.get("SPUME_TEST_TMPDIR"))
+        try:
+            path = os.path.join(d, "sim.spumeckp")
+            with small_sim() as a:
+                a.add_fluid_box((0, 0, 0), (0.2, 0.3, 0.5))
+                for _ in range(10):
+                    a.step(DT)
+                a.save(path)
+                self.assertFalse(os.path.exists(path + ".tmp"))
+                with spume.Simulation.load(path) as b:
+                    self.assertEqual(b.stats().step, 10)
+                    for _ in range(10):
+                        a.step(DT)
+                        b.step(DT)
+                    wa, wb = a.water(copy=True), b.water(copy=True)
+                    self.assertGreater(wa.count, 0)
+                    self.assertEqual([tuple(float(c) for c in p) for p in wa.positions],
+                                     [tuple(float(c) for c in p) for p in wb.positions])
+            with open(path, "r+b") as f:
+                f.truncate(100)
+            e = self.assertSpumeError(spume.ERR_INVALID_ARGUMENT, spume.Simulation.load, path)
+            self.assertIn("truncated", e.message)
+            e = self.assertSpumeError(spume.ERR_IO, spume.Simulation.load,
+                                      os.path.join(d, "missing.spumeckp"))
+            self.assertIn("missing.spumeckp", e.message)
+        finally:
+            shutil.rmtree(d, ignore_errors=True)
+
+
 class TestLifetime(unittest.TestCase):
     def test_context_manager_and_close(self):
         with small_sim() as sim:
