@@ -383,24 +383,29 @@ impl Simulation {
             ));
         }
         let version = u32::from_le_bytes(buf[8..12].try_into().unwrap());
+        if version > CHECKPOINT_VERSION {
+            return Err(Error::invalid(format!(
+                "checkpoint format {version} is newer than this library's ({CHECKPOINT_VERSION}): load it with the spume that wrote it"
+            )));
+        }
         if version != CHECKPOINT_VERSION {
             return Err(Error::invalid(format!(
-                "checkpoint format {version} is {} than this library's ({CHECKPOINT_VERSION}): {}",
-                if version > CHECKPOINT_VERSION {
-                    "newer"
-                } else {
-                    "other"
-                },
-                "load it with the spume that wrote it"
+                "checkpoint format {version} is not this library's ({CHECKPOINT_VERSION})"
             )));
         }
         let len = u64::from_le_bytes(buf[12..20].try_into().unwrap());
         let sum = u64::from_le_bytes(buf[20..28].try_into().unwrap());
         let payload = &buf[HEADER..];
-        if payload.len() as u64 != len {
+        if (payload.len() as u64) < len {
             return Err(Error::invalid(format!(
-                "checkpoint is truncated or has trailing bytes: the header says {len} bytes of data, there are {}",
+                "checkpoint is truncated: the header says {len} bytes of data, there are {}",
                 payload.len()
+            )));
+        }
+        if payload.len() as u64 > len {
+            return Err(Error::invalid(format!(
+                "checkpoint has {} trailing bytes after its {len} bytes of data",
+                payload.len() as u64 - len
             )));
         }
         if checksum(payload) != sum {
