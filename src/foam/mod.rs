@@ -224,6 +224,7 @@ impl FoamStage {
                 m.accel.len(),
                 m.owner.len(),
                 m.curvature.len(),
+                m.candidates.len(),
             ];
             if n.is_none() || lens.iter().any(|&l| Some(l) != n) {
                 return Err(crate::Error::invalid(
