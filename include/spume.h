@@ -1012,6 +1012,12 @@ typedef struct SpumeStats {
  */
 #define SPUME_ERR_POISONED 9
 
+/**
+ * A step produced a non-finite value or a speed above 100 cell_size / dt: it was undone (the
+ * simulation is as before the call) and the message says what and where; step with a smaller dt.
+ */
+#define SPUME_ERR_NUMERICAL 10
+
 #ifdef __cplusplus
 extern "C" {
 #endif // __cplusplus
@@ -1061,6 +1067,22 @@ SpumeStatus spume_sim_create(const struct SpumeSimDesc *desc, struct SpumeSim **
 SpumeStatus spume_sim_create_from_scene_file(const char *path,
                                              const char *size,
                                              struct SpumeSim **out_sim);
+
+/**
+ * Writes the whole state of the simulation (either water source, every solid, emitter, field,
+ * the camera and the foam) to a checkpoint file: versioned, checksummed, written to path.tmp and
+ * renamed over path. SPUME_ERR_IO if it cannot be written (no path.tmp is left behind).
+ */
+SpumeStatus spume_sim_save(const struct SpumeSim *sim, const char *path);
+
+/**
+ * Creates a simulation from a checkpoint file; stepping it gives bit for bit what the saved one
+ * would have. *out_sim is NULL on failure: SPUME_ERR_IO (cannot read) or
+ * SPUME_ERR_INVALID_ARGUMENT (not a checkpoint, truncated, corrupted, a newer format), with the
+ * message per thread (spume_last_error(NULL, ...)). Set a log callback with
+ * spume_sim_set_log_callback.
+ */
+SpumeStatus spume_sim_load(const char *path, struct SpumeSim **out_sim);
 
 /**
  * Sets (or with NULL clears) the log callback and its user pointer, as the desc's log_callback
@@ -1259,9 +1281,17 @@ SpumeStatus spume_camera_unproject(const struct SpumeCameraDesc *camera,
 
 /**
  * Advances the simulation by dt seconds (CFL-limited substeps inside). dt must be finite, > 0 and
- * <= max_dt; otherwise nothing changes.
+ * <= max_dt; otherwise nothing changes. A step that leaves a non-finite value or a water speed
+ * above 100 cell_size / dt is undone and returns SPUME_ERR_NUMERICAL (the message names the
+ * particle, its cell and position): the simulation is as before the call; step with a smaller dt.
  */
 SpumeStatus spume_sim_step(struct SpumeSim *sim, float dt);
+
+/**
+ * Turns the numerical guard on (1, the default) or off (0). Off, a step is neither copied nor
+ * checked (no SPUME_ERR_NUMERICAL): it saves one copy of the particle state per step.
+ */
+SpumeStatus spume_sim_set_numerical_guard(struct SpumeSim *sim, uint32_t enabled);
 
 /**
  * Borrowed view of the foam particles (see SpumeFoamBuffer for its lifetime). Foam is found from

@@ -98,6 +98,20 @@ pub struct AngularStage {
 }
 
 impl AngularStage {
+    /// The id watermark (checkpoints).
+    pub(crate) fn watermark(&self) -> u64 {
+        self.watermark
+    }
+    pub(crate) fn set_watermark(&mut self, w: u64) {
+        self.watermark = w;
+    }
+
+    /// Copies `src` into `self`, reusing the buffer.
+    pub fn copy_from(&mut self, src: &AngularStage) {
+        self.omega.clone_from(&src.omega);
+        self.watermark = src.watermark;
+    }
+
     /// Support radius (m) for a frame.
     pub fn support(frame: &WaterFrame, p: &AngularParams) -> f32 {
         p.support * frame.particle_radius

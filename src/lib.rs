@@ -35,6 +35,7 @@ pub mod render;
 pub mod scene;
 pub mod screen;
 pub mod sim;
+pub mod soak;
 pub mod stats;
 pub mod validation;
 pub mod validation_claim;
@@ -45,7 +46,7 @@ pub use desc::{FoamParams, PressurePreconditioner, SimDesc, Transfer, WaterSourc
 pub use error::{Error, ErrorKind, Result};
 pub use frame::{VelocityField, WaterFrame};
 pub use math::motion::MatrixLayout;
-pub use sim::{EmitterId, ForceFieldId, KillRegionId, Simulation, SolidId, StepStats};
+pub use sim::{EmitterId, ForceFieldId, KillRegionId, Simulation, SolidId, StepStats, SPEED_BOUND};
 pub use water::emitters::{EmitterDesc, EmitterShape};
 pub use water::forces::{Attractor, ForceField, Vortex};
 pub use water::host::WaterInput;

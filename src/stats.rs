@@ -20,7 +20,7 @@ pub fn median(mut v: Vec<f64>) -> f64 {
 pub type Stage = (&'static str, fn(&StepStats) -> f32);
 
 /// The stages of one step, in the order they run (indented: parts of the water step).
-pub const STAGES: [Stage; 15] = [
+pub const STAGES: [Stage; 16] = [
     ("water step", |s| s.water.timings.total_ms),
     ("  sort", |s| s.water.timings.sort_ms),
     ("  transfer (P2G)", |s| s.water.timings.p2g_ms),
@@ -36,6 +36,7 @@ pub const STAGES: [Stage; 15] = [
     ("foam: advection", |s| s.foam.timings.advect_ms),
     ("foam: dissolution", |s| s.foam.timings.dissolve_ms),
     ("angular (Eq. 11-15)", |s| s.foam.timings.angular_ms),
+    ("numerical guard", |s| s.guard_ms),
 ];
 
 /// The stages' names in `spume bench --json`, in the order of `STAGES`.
@@ -67,11 +68,20 @@ pub fn stage_medians(steps: &[StepStats]) -> Vec<(&'static str, f64)> {
 
 /// Peak resident memory of this process (MB), from /proc (NaN where unavailable).
 pub fn peak_rss_mb() -> f64 {
+    proc_status_mb("VmHWM:")
+}
+
+/// Resident memory of this process now (MB), from /proc (NaN where unavailable).
+pub fn rss_mb() -> f64 {
+    proc_status_mb("VmRSS:")
+}
+
+fn proc_status_mb(key: &str) -> f64 {
     std::fs::read_to_string("/proc/self/status")
         .ok()
         .and_then(|s| {
             s.lines()
-                .find(|l| l.starts_with("VmHWM:"))
+                .find(|l| l.starts_with(key))
                 .and_then(|l| l.split_whitespace().nth(1)?.parse::<f64>().ok())
         })
         .map(|kb| kb / 1024.0)

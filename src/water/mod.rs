@@ -1,6 +1,7 @@
 //! FLIP water on a staggered MAC grid (the paper's Sec. 3 and Sec. 4): particles carry velocity,
 //! the grid makes it divergence free; solids, emitters, kill regions and force fields act on it.
 
+pub mod checkpoint;
 pub mod emitters;
 pub mod extrapolate;
 pub mod forces;
@@ -14,6 +15,7 @@ pub mod reseed;
 pub mod separate;
 pub mod solids;
 pub mod transfer;
+pub mod undo;
 
 use crate::desc::{SimDesc, Transfer};
 use crate::error::{Error, ErrorKind, Result};
@@ -26,6 +28,7 @@ use grid::{Dims, Mac};
 use particles::{sort_by_cell, CellIndex, Particles};
 use pressure::{PressureSolver, Projection};
 use solids::{Solid, SolidsAt};
+use std::sync::Arc;
 use std::time::Instant;
 
 /// Milliseconds spent in each stage of the last step (summed over substeps).
@@ -103,7 +106,8 @@ pub struct Flip {
     weight: [Vec<f32>; 3],
     valid: [Vec<u8>; 3],
     pressure: PressureSolver,
-    geometry: Option<Geometry>,
+    /// Shared so that the undo copy (`undo.rs`) costs a reference count.
+    geometry: Option<Arc<Geometry>>,
     pub gravity: Vec3,
     flip: f32,
     apic: bool,
@@ -373,7 +377,7 @@ impl Flip {
             // Solid geometry on the grid.
             let t0 = Instant::now();
             if self.geometry.is_none() || moving {
-                self.geometry = Some(self.build_geometry(exec, &at));
+                self.geometry = Some(Arc::new(self.build_geometry(exec, &at)));
             }
             tm.solids_ms += ms(t0);
 

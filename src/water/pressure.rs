@@ -686,31 +686,6 @@ mod tests {
     }
 
     #[test]
-    #[ignore = "timing: cargo test --release --lib profile_solve -- --ignored --nocapture"]
-    fn profile_solve() {
-        let s = state([128, 64, 64]);
-        for workers in [1, 2] {
-            for pre in [
-                PressurePreconditioner::Mic0,
-                PressurePreconditioner::Multigrid,
-            ] {
-                if std::env::var("SPUME_ONLY").is_ok_and(|v| v != format!("{pre:?}")) {
-                    continue;
-                }
-                let mut best = f64::MAX;
-                let mut its = 0;
-                for _ in 0..5 {
-                    let t = std::time::Instant::now();
-                    let (st, ..) = project(&s, pre, workers);
-                    best = best.min(t.elapsed().as_secs_f64() * 1e3);
-                    its = st.iterations;
-                }
-                println!("{pre:?}, {workers} workers: {its} its, best {best:.1} ms");
-            }
-        }
-    }
-
-    #[test]
     fn multigrid_is_identical_for_one_and_two_workers() {
         let s = state([48, 24, 20]);
         let (s1, _, p1, u1) = project(&s, PressurePreconditioner::Multigrid, 1);
