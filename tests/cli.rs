@@ -304,3 +304,31 @@ fn bench_json_prints_one_object_per_configuration() {
         }
     }
 }
+
+#[test]
+fn bench_preset_only_times_the_preset_alone_at_its_own_size() {
+    // `realtime` defines no preview size: the default must fall back to its base, not fail; and
+    // --preset-only must leave DB128 out.
+    let o = spume(&[
+        "bench",
+        "--preset",
+        "realtime",
+        "--preset-only",
+        "--tiny",
+        "--steps",
+        "10",
+        "--threads",
+        "1",
+        "--json",
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", show(&o));
+    let out = String::from_utf8(o.stdout).unwrap();
+    let runs: Vec<serde_json::Value> = out
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap_or_else(|e| panic!("{e}: {l}")))
+        .collect();
+    assert_eq!(runs.len(), 1, "{out}");
+    assert_eq!(runs[0]["preset"], "realtime", "{out}");
+    assert_eq!(runs[0]["size"], "tiny", "{out}");
+    assert!(usage_error(&["bench", "--host-water", "--preset-only"]).contains("--preset-only"));
+}

@@ -81,7 +81,8 @@ domain is the cache's bounds (padded) and the cell size twice the particle spaci
 like run (--ply/--png choose; not the water, which is yours).";
 
 const BENCH_HELP: &str = "\
-bench runs DB128 and one preset (default tornado at preview) for --steps steps and prints the
+bench runs DB128 and one preset (default tornado, at preview where the preset has it; DB128 is
+skipped with --preset-only) for --steps steps and prints the
 median seconds per step and per stage over all but the first 5 steps, the median pressure
 iterations, the foam count and the peak RSS. --threads 1,2 and --preconditioner mic0,multigrid
 time every combination in one run. --json prints one JSON object per configuration and line
@@ -210,6 +211,9 @@ struct BenchArgs {
     /// The preset timed after DB128 (db128: DB128 alone, at --size if given)
     #[arg(long, value_name = "NAME", default_value = "tornado")]
     preset: String,
+    /// Time the preset alone, without DB128 first
+    #[arg(long, conflicts_with = "host_water")]
+    preset_only: bool,
     #[command(flatten)]
     size: SizeArgs,
     /// Pressure preconditioner: multigrid, mic0; a list times each [default: the scene's]
@@ -1129,9 +1133,17 @@ fn bench(a: BenchArgs) -> Result<i32, String> {
     let preset = a.preset;
     // --size base: the preset's own values. DB128 runs at its base size unless it is the preset
     // and a size is given.
+    // --preview is the default where the preset defines it.
     let asked = a.size.name();
-    let size = asked.clone().unwrap_or_else(|| "preview".into());
-    let size = (size != "base").then_some(size);
+    let size = match asked.as_deref() {
+        Some("base") => None,
+        Some(_) => asked.clone(),
+        None => Scene::load(&preset)
+            .map_err(e2s)?
+            .sizes()
+            .contains(&"preview")
+            .then(|| "preview".to_string()),
+    };
     if steps < 10 {
         return Err("--steps must be at least 10 (the first 5 are not timed)".into());
     }
@@ -1147,6 +1159,9 @@ fn bench(a: BenchArgs) -> Result<i32, String> {
         },
     )];
     if preset != "db128" {
+        if a.preset_only {
+            runs.clear();
+        }
         runs.push((preset.as_str(), size));
     }
     let precons: Vec<Option<PressurePreconditioner>> = if a.preconditioner.is_empty() {

@@ -51,6 +51,10 @@ pub const LIST: &[Preset] = &[
         "db128",
         "Benchmark: the DB128 dam break the peers are timed on"
     ),
+    preset!(
+        "realtime",
+        "Game scale: a dam break hits a box, 64 x 32 x 64 cells, 131 k particles, 60 Hz steps"
+    ),
 ];
 
 /// Files the presets refer to (meshes), by the name they use.
