@@ -63,6 +63,14 @@ fn main() -> Result<(), spume::Error> {
         if foam { "800 x 600" } else { "off" }
     );
     println!("particles at the end   {}", last.water.particles);
-    println!("peak RSS               {:.0} MB", peak_rss_mb());
+    let rss = peak_rss_mb();
+    println!("peak RSS               {rss:.0} MB");
+    // The memory goal is 64 bytes a water particle plus 16 a cell.
+    println!(
+        "peak RSS per particle  {:.0} bytes (goal {:.0}: 64 + 16 a cell)",
+        rss * 1e6 / last.water.particles.max(1) as f64,
+        64.0 + 16.0 * (sim.resolution().iter().product::<usize>() as f64)
+            / last.water.particles.max(1) as f64
+    );
     Ok(())
 }

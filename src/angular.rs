@@ -134,7 +134,7 @@ impl AngularStage {
         let inv_h2 = 1.0 / (h * h);
         let mut near = vec![false; 0];
         for pts in foam {
-            let m = grid.cells_near(pts, h);
+            let m = grid.cells_near(exec, pts, h);
             if near.is_empty() {
                 near = m;
             } else {

@@ -56,7 +56,7 @@ impl NeighborGrid {
         let active = near.map(|(sets, r)| {
             let mut m = vec![false; g.start.len() - 1];
             for pts in sets {
-                g.mark(&mut m, pts, r);
+                g.mark(exec, &mut m, pts, r);
             }
             m
         });
@@ -96,51 +96,58 @@ impl NeighborGrid {
     }
 
     /// Flags the cells within `reach` cells (a cube) of a cell holding one of `pts`: the cells that
-    /// hold points, then a separable dilation along x, y and z (linear in the cells, however
-    /// many points share one).
-    fn mark(&self, m: &mut [bool], pts: &[Vec3], radius: f32) {
+    /// hold points, then a separable dilation along x, y and z, each pass a gather over the
+    /// window of `reach` cells either side (cut into z layers over the workers; booleans, so the
+    /// result is the same for any worker count).
+    fn mark(&self, exec: &Exec, m: &mut [bool], pts: &[Vec3], radius: f32) {
         let reach = (radius * self.inv_h).ceil().max(1.0) as usize;
         let mut seed = vec![false; m.len()];
         for p in pts {
             seed[self.cell_of(p)] = true;
         }
         let [nx, ny, nz] = self.n;
-        let strides = [1, nx, nx * ny];
-        let lens = [nx, ny, nz];
+        let layer = nx * ny;
         let mut next = vec![false; m.len()];
-        for a in 0..3 {
-            let (st, len) = (strides[a], lens[a]);
-            next.iter_mut().for_each(|v| *v = false);
-            for base in 0..m.len() {
-                // Walk each line along axis a once, from its first cell.
-                if (base / st) % len != 0 {
-                    continue;
+        // x: along each row, a running count of seeds in the window [i - reach, i + reach].
+        exec.chunks_mut(&mut next, layer, |s, c| {
+            for (r, row) in c.chunks_mut(nx).enumerate() {
+                let src = &seed[s + r * nx..s + (r + 1) * nx];
+                let mut count = src[..reach.min(nx)].iter().filter(|&&b| b).count();
+                for (i, out) in row.iter_mut().enumerate() {
+                    if i + reach < nx && src[i + reach] {
+                        count += 1;
+                    }
+                    if i > reach && src[i - reach - 1] {
+                        count -= 1;
+                    }
+                    *out = count > 0;
                 }
-                // Distance (in cells) since the last seed, forward then backward.
-                let mut last: Option<usize> = None;
-                for t in 0..len {
-                    if seed[base + t * st] {
-                        last = Some(t);
-                    }
-                    if last.is_some_and(|l| t - l <= reach) {
-                        next[base + t * st] = true;
-                    }
-                }
-                let mut last: Option<usize> = None;
-                for t in (0..len).rev() {
-                    if seed[base + t * st] {
-                        last = Some(t);
-                    }
-                    if last.is_some_and(|l| l - t <= reach) {
-                        next[base + t * st] = true;
+            }
+        });
+        std::mem::swap(&mut seed, &mut next);
+        // y: within each layer, row j is the OR of rows j - reach ..= j + reach.
+        exec.chunks_mut(&mut next, layer, |s, c| {
+            let src = &seed[s..s + layer];
+            for (j, row) in c.chunks_mut(nx).enumerate() {
+                row.fill(false);
+                for jj in j.saturating_sub(reach)..(j + reach + 1).min(ny) {
+                    for (o, &b) in row.iter_mut().zip(&src[jj * nx..(jj + 1) * nx]) {
+                        *o |= b;
                     }
                 }
             }
-            std::mem::swap(&mut seed, &mut next);
-        }
-        for (v, s) in m.iter_mut().zip(&seed) {
-            *v |= *s;
-        }
+        });
+        std::mem::swap(&mut seed, &mut next);
+        // z: layer k is the OR of layers k - reach ..= k + reach.
+        let src = &seed;
+        exec.chunks_mut(m, layer, |s, c| {
+            let k = s / layer;
+            for kk in k.saturating_sub(reach)..(k + reach + 1).min(nz) {
+                for (o, &b) in c.iter_mut().zip(&src[kk * layer..(kk + 1) * layer]) {
+                    *o |= b;
+                }
+            }
+        });
     }
 
     #[inline]
@@ -167,9 +174,9 @@ impl NeighborGrid {
     }
 
     /// Flags every cell within `radius` of any of `pts` (for working only where something is).
-    pub fn cells_near(&self, pts: &[Vec3], radius: f32) -> Vec<bool> {
+    pub fn cells_near(&self, exec: &Exec, pts: &[Vec3], radius: f32) -> Vec<bool> {
         let mut m = vec![false; self.start.len() - 1];
-        self.mark(&mut m, pts, radius);
+        self.mark(exec, &mut m, pts, radius);
         m
     }
 
@@ -224,7 +231,7 @@ mod tests {
             Vec3::new(1.0, 0.5, 1.0),
         );
         for r in [0.01f32, 0.05, 0.12] {
-            let m = g.cells_near(&pts, r);
+            let m = g.cells_near(&Exec::new(2).unwrap(), &pts, r);
             let reach = (r * g.inv_h).ceil().max(1.0) as i64;
             let mut brute = vec![false; m.len()];
             for p in &pts {

@@ -218,6 +218,15 @@ impl Exec {
         }
     }
 
+    /// `f(item)` for each of `items` (coarse tasks over disjoint pieces of an array, such as the
+    /// slabs of one phase of P2G).
+    pub fn for_each_item<T: Send>(&self, items: Vec<T>, f: impl Fn(T) + Sync + Send) {
+        match &self.pool {
+            Some(p) => p.install(|| items.into_par_iter().for_each(f)),
+            None => items.into_iter().for_each(f),
+        }
+    }
+
     /// `f(i)` for each `i` in `0..n`, results in order (for coarse tasks such as slabs or tiles).
     pub fn map_tasks<R: Send>(&self, n: usize, f: impl Fn(usize) -> R + Sync + Send) -> Vec<R> {
         match &self.pool {

@@ -40,7 +40,7 @@ pub const STAGES: [Stage; 16] = [
 ];
 
 /// The stages' names in `spume bench --json`, in the order of `STAGES`.
-pub const STAGE_KEYS: [&str; 15] = [
+pub const STAGE_KEYS: [&str; 16] = [
     "water_step",
     "sort",
     "p2g",
@@ -56,6 +56,7 @@ pub const STAGE_KEYS: [&str; 15] = [
     "foam_advection",
     "foam_dissolution",
     "angular",
+    "guard",
 ];
 
 /// Median milliseconds of every stage over `steps`.

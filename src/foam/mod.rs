@@ -238,37 +238,19 @@ impl FoamStage {
         Ok(f)
     }
 
-    /// Copies the whole state into `dst`, reusing its buffers (the numerical guard's undo copy;
-    /// undone by swapping the two).
-    pub fn save_into(&self, dst: &mut FoamStage) {
+    /// Saves the whole state into `dst`, reusing its buffers (the numerical guard's undo copy;
+    /// undone by swapping the two). The foam sets are copied; what the next foam step rewrites
+    /// whole before reading it is moved instead: the screen maps (made anew each step) and omega
+    /// (resized and set for every water particle, or cleared). Only a step may follow.
+    pub fn save_into(&mut self, dst: &mut FoamStage) {
         dst.set.copy_from(&self.set);
         match (&mut dst.baseline, &self.baseline) {
             (Some(d), Some(s)) => d.copy_from(s),
             (d, s) => d.clone_from(s),
         }
-        dst.angular.copy_from(&self.angular);
-        match (&mut dst.maps, &self.maps) {
-            (Some(d), Some(s)) => {
-                // Exhaustive: a new field must be copied here too.
-                let ScreenMaps {
-                    nx,
-                    ny,
-                    spacing,
-                    depth,
-                    accel,
-                    owner,
-                    curvature,
-                    candidates,
-                } = s;
-                (d.nx, d.ny, d.spacing) = (*nx, *ny, *spacing);
-                d.depth.clone_from(depth);
-                d.accel.clone_from(accel);
-                d.owner.clone_from(owner);
-                d.curvature.clone_from(curvature);
-                d.candidates.clone_from(candidates);
-            }
-            (d, s) => d.clone_from(s),
-        }
+        std::mem::swap(&mut dst.angular.omega, &mut self.angular.omega);
+        dst.angular.set_watermark(self.angular.watermark());
+        dst.maps = self.maps.take();
         dst.stats = self.stats;
         dst.next_id = self.next_id;
         dst.steps = self.steps;

@@ -68,7 +68,7 @@ impl Simulation {
     /// Copies the state before a step.
     pub(super) fn save_for_undo(&mut self) {
         let u = &mut self.undo;
-        self.water.save_into(&mut u.water);
+        self.water.save_into(&self.exec, &mut u.water);
         self.foam.save_into(&mut u.foam);
         u.stats = self.stats;
         u.last_dt = self.last_dt;

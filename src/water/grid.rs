@@ -84,10 +84,46 @@ impl Dims {
         g[axis] -= 0.5;
         self.origin + g * self.dx
     }
+    /// The three components' stencils at grid coordinates `g`, as `Stencil::new` gives them: along
+    /// each axis only two clampings occur (face-aligned for the component normal to it, centre-
+    /// aligned for the other two), so each is computed once.
+    #[inline]
+    pub fn stencils(&self, g: &Vec3) -> [Stencil; 3] {
+        let n = self.n;
+        let mut face = [(0usize, 0f32); 3];
+        let mut centre = [(0usize, 0f32); 3];
+        for d in 0..3 {
+            face[d] = clamp_axis(g[d], n[d] + 1);
+            centre[d] = clamp_axis(g[d] - 0.5, n[d]);
+        }
+        [0, 1, 2].map(|a| {
+            let pick = |d: usize| if d == a { face[d] } else { centre[d] };
+            let (b0, t0) = pick(0);
+            let (b1, t1) = pick(1);
+            let (b2, t2) = pick(2);
+            Stencil {
+                base: [b0, b1, b2],
+                t: [t0, t1, t2],
+            }
+        })
+    }
+
     /// Upper corner of the grid.
     pub fn max_corner(&self) -> Vec3 {
         self.origin + Vec3::new(self.n[0] as f32, self.n[1] as f32, self.n[2] as f32) * self.dx
     }
+}
+
+/// Base index and fraction of coordinate `c` on an axis of `len` samples (clamped to the array).
+#[inline]
+fn clamp_axis(c: f32, len: usize) -> (usize, f32) {
+    let hi = (len - 1) as f32;
+    let c = c.clamp(0.0, hi);
+    let mut i = c as usize;
+    if i >= len - 1 {
+        i = len - 2;
+    }
+    (i, c - i as f32)
 }
 
 /// Trilinear stencil on one face array: base index and fractions.
@@ -105,14 +141,7 @@ impl Stencil {
         let mut t = [0f32; 3];
         for d in 0..3 {
             let c = if d == axis { g[d] } else { g[d] - 0.5 };
-            let hi = (fnn[d] - 1) as f32;
-            let c = c.clamp(0.0, hi);
-            let mut i = c as usize;
-            if i >= fnn[d] - 1 {
-                i = fnn[d] - 2;
-            }
-            base[d] = i;
-            t[d] = c - i as f32;
+            (base[d], t[d]) = clamp_axis(c, fnn[d]);
         }
         Stencil { base, t }
     }
@@ -189,13 +218,13 @@ impl Mac {
     #[inline]
     pub fn sample(&self, p: &Vec3) -> Vec3 {
         let g = self.dims.grid_coords(p);
+        let sts = self.dims.stencils(&g);
         let mut out = Vec3::zeros();
         for a in 0..3 {
             let fnn = self.dims.face_n(a);
-            let st = Stencil::new(fnn, a, &g);
             let data = &self.c[a];
             let mut s = 0.0;
-            for (i, w) in st.corners(fnn) {
+            for (i, w) in sts[a].corners(fnn) {
                 s += w * data[i];
             }
             out[a] = s;
@@ -207,14 +236,14 @@ impl Mac {
     #[inline]
     pub fn sample2(&self, other: &Mac, p: &Vec3) -> (Vec3, Vec3) {
         let g = self.dims.grid_coords(p);
+        let sts = self.dims.stencils(&g);
         let mut a_out = Vec3::zeros();
         let mut b_out = Vec3::zeros();
         for a in 0..3 {
             let fnn = self.dims.face_n(a);
-            let st = Stencil::new(fnn, a, &g);
             let (da, db) = (&self.c[a], &other.c[a]);
             let (mut sa, mut sb) = (0.0, 0.0);
-            for (i, w) in st.corners(fnn) {
+            for (i, w) in sts[a].corners(fnn) {
                 sa += w * da[i];
                 sb += w * db[i];
             }

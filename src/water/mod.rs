@@ -25,7 +25,7 @@ use crate::par::{Exec, CHUNK};
 use emitters::{Emitter, KillRegion};
 use forces::ForceField;
 use grid::{Dims, Mac};
-use particles::{sort_by_cell, CellIndex, Particles};
+use particles::{sort_by_cell_with, CellIndex, Particles, SortScratch};
 use pressure::{PressureSolver, Projection};
 use solids::{Solid, SolidsAt};
 use std::sync::Arc;
@@ -103,6 +103,8 @@ pub struct Flip {
     pub near_surface: Vec<bool>,
     grid_valid: bool,
     scratch: Mac,
+    /// The counting sort's buffers, kept between sorts.
+    sort: SortScratch,
     weight: [Vec<f32>; 3],
     valid: [Vec<u8>; 3],
     pressure: PressureSolver,
@@ -147,6 +149,7 @@ impl Flip {
             near_surface: Vec::new(),
             grid_valid: false,
             scratch: Mac::new(dims),
+            sort: SortScratch::default(),
             weight: [0, 1, 2].map(|a| vec![0.0; dims.faces(a)]),
             valid: [0, 1, 2].map(|a| vec![0; dims.faces(a)]),
             pressure: PressureSolver::default(),
@@ -336,7 +339,7 @@ impl Flip {
             tm.sources_ms += ms(t0);
 
             let t0 = Instant::now();
-            let mut idx = sort_by_cell(exec, &self.dims, &mut self.p);
+            let mut idx = sort_by_cell_with(exec, &self.dims, &mut self.p, &mut self.sort).0;
             tm.sort_ms += ms(t0);
             if sub == 0 && self.separation > 0.0 {
                 let t0 = Instant::now();
@@ -368,7 +371,7 @@ impl Flip {
                 st.reseed_removed += counts.removed;
                 st.refused += counts.refused;
                 if changed {
-                    idx = sort_by_cell(exec, &self.dims, &mut self.p);
+                    idx = sort_by_cell_with(exec, &self.dims, &mut self.p, &mut self.sort).0;
                 }
                 tm.sources_ms += ms(t0);
             }

@@ -87,37 +87,53 @@ impl Particles {
     /// Reorders the attributes: new[i] = old[perm[i]]. `force` and `accel` are outputs of the step,
     /// recomputed for every particle at its end, so they are not carried (only resized).
     pub fn permute(&mut self, exec: &Exec, perm: &[u32]) {
-        fn g<T: Copy + Send + Sync + Default>(exec: &Exec, v: &mut Vec<T>, perm: &[u32]) {
+        self.permute_with(exec, perm, &mut SortScratch::default());
+    }
+
+    /// `permute`, gathering into `scratch`'s buffers and swapping them in (no allocation once
+    /// the buffers have grown; the old order is left in `scratch`).
+    pub fn permute_with(&mut self, exec: &Exec, perm: &[u32], scratch: &mut SortScratch) {
+        fn g<T: Copy + Send + Sync + Default>(
+            exec: &Exec,
+            v: &mut Vec<T>,
+            spare: &mut Vec<T>,
+            perm: &[u32],
+        ) {
             if v.is_empty() {
                 return;
             }
-            let mut out = vec![T::default(); v.len()];
+            spare.clear();
+            spare.resize(v.len(), T::default());
             let src = &*v;
-            exec.chunks_mut(&mut out, CHUNK, |s, c| {
+            exec.chunks_mut(spare, CHUNK, |s, c| {
                 let len = c.len();
                 for (o, p) in c.iter_mut().zip(&perm[s..s + len]) {
                     *o = src[*p as usize];
                 }
             });
-            *v = out;
+            std::mem::swap(v, spare);
         }
-        g(exec, &mut self.x, perm);
-        g(exec, &mut self.v, perm);
-        g(exec, &mut self.v_prev, perm);
-        g(exec, &mut self.id, perm);
-        g(exec, &mut self.aux, perm);
+        let sp = &mut scratch.v3;
+        g(exec, &mut self.x, sp, perm);
+        g(exec, &mut self.v, sp, perm);
+        g(exec, &mut self.v_prev, sp, perm);
+        g(exec, &mut self.aux, sp, perm);
+        g(exec, &mut self.id, &mut scratch.ids, perm);
         if !self.affine.is_empty() {
-            let mut out = vec![[Vec3::zeros(); 3]; self.affine.len()];
-            let src = &self.affine;
-            exec.chunks_mut(&mut out, CHUNK, |s, c| {
-                let len = c.len();
-                for (o, p) in c.iter_mut().zip(&perm[s..s + len]) {
-                    *o = src[*p as usize];
-                }
-            });
-            self.affine = out;
+            g(exec, &mut self.affine, &mut Vec::new(), perm);
         }
     }
+}
+
+/// Buffers the counting sort reuses from one sort to the next (keys, permutation, one spare
+/// array per attribute type): no allocation and no page faults per sort once grown.
+#[derive(Debug, Default)]
+pub struct SortScratch {
+    keys: Vec<u32>,
+    perm: Vec<u32>,
+    next: Vec<u32>,
+    v3: Vec<Vec3>,
+    ids: Vec<u64>,
 }
 
 /// Particles of each cell: particles `start[c]..start[c + 1]` (after sorting) lie in cell `c`.
@@ -139,7 +155,7 @@ impl CellIndex {
 
 /// Stable counting sort of the particles by cell; returns the cell index.
 pub fn sort_by_cell(exec: &Exec, dims: &Dims, p: &mut Particles) -> CellIndex {
-    sort_by_cell_perm(exec, dims, p).0
+    sort_by_cell_with(exec, dims, p, &mut SortScratch::default()).0
 }
 
 /// `sort_by_cell`, also giving the permutation applied (new[i] = old[perm[i]]); None when the
@@ -149,9 +165,24 @@ pub fn sort_by_cell_perm(
     dims: &Dims,
     p: &mut Particles,
 ) -> (CellIndex, Option<Vec<u32>>) {
+    let mut scratch = SortScratch::default();
+    let (idx, applied) = sort_by_cell_with(exec, dims, p, &mut scratch);
+    (idx, applied.then_some(scratch.perm))
+}
+
+/// `sort_by_cell` with reused buffers; true when a permutation was applied (then in
+/// `scratch.perm`).
+pub fn sort_by_cell_with(
+    exec: &Exec,
+    dims: &Dims,
+    p: &mut Particles,
+    scratch: &mut SortScratch,
+) -> (CellIndex, bool) {
     let n = p.len();
     let ncell = dims.cells();
-    let mut keys = vec![0u32; n];
+    let mut keys = std::mem::take(&mut scratch.keys);
+    keys.clear();
+    keys.resize(n, 0);
     {
         let x = &p.x;
         exec.chunks_mut(&mut keys, CHUNK, |s, c| {
@@ -162,26 +193,33 @@ pub fn sort_by_cell_perm(
         });
     }
     let mut start = vec![0u32; ncell + 1];
+    let mut sorted = true;
+    let mut prev = 0u32;
     for &k in &keys {
         start[k as usize + 1] += 1;
+        sorted &= prev <= k;
+        prev = k;
     }
     for c in 0..ncell {
         start[c + 1] += start[c];
     }
-    let sorted = keys.windows(2).all(|w| w[0] <= w[1]);
-    let mut applied = None;
     if !sorted {
-        let mut next = start.clone();
-        let mut perm = vec![0u32; n];
+        let next = &mut scratch.next;
+        next.clone_from(&start);
+        let perm = &mut scratch.perm;
+        perm.clear();
+        perm.resize(n, 0);
         for (i, &k) in keys.iter().enumerate() {
             let slot = &mut next[k as usize];
             perm[*slot as usize] = i as u32;
             *slot += 1;
         }
-        p.permute(exec, &perm);
-        applied = Some(perm);
+        let perm = std::mem::take(&mut scratch.perm);
+        p.permute_with(exec, &perm, scratch);
+        scratch.perm = perm;
     }
-    (CellIndex { start }, applied)
+    scratch.keys = keys;
+    (CellIndex { start }, !sorted)
 }
 
 /// Cell index of unsorted particles (counts only; `start` not valid for ranges).

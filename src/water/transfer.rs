@@ -1,7 +1,7 @@
 //! Particle-to-grid and grid-to-particle transfers: FLIP/PIC blend (default 0.95 FLIP) or APIC
 //! (Jiang et al. 2015, Ding et al. 2020 for MAC grids), with RK2 advection through the grid.
 
-use super::grid::{Dims, Mac, Stencil};
+use super::grid::{Dims, Mac};
 use super::particles::{CellIndex, Particles};
 use crate::math::Vec3;
 use crate::par::{Exec, CHUNK};
@@ -11,16 +11,12 @@ const SLAB: usize = 4;
 /// Face layers each slab holds beyond its cells, on each side.
 const HALO: usize = 2;
 
-struct SlabAcc {
-    /// First face layer held, per component.
-    lo: [usize; 3],
-    layers: [usize; 3],
-    sum: [Vec<f32>; 3],
-    wsum: [Vec<f32>; 3],
-}
-
 /// Scatters particle velocities onto the faces: `out` gets weighted averages, `weight` the weight sums
-/// (zero where no particle reaches). Written as per-slab scatters merged in slab order.
+/// (zero where no particle reaches). Slabs of `SLAB` cell layers scatter straight into the face
+/// arrays in two phases, even slabs then odd ones: the face layers one slab reaches (its cells and
+/// `HALO` layers each side) never overlap those of another slab of its phase, so each face
+/// receives its particles in a fixed order (slab by slab, particles in sorted order) for any
+/// worker count.
 pub fn p2g(
     exec: &Exec,
     dims: &Dims,
@@ -33,35 +29,32 @@ pub fn p2g(
     let nz = dims.n[2];
     let nslab = nz.div_ceil(SLAB);
     let layer_cells = dims.layer();
-    let accs: Vec<SlabAcc> = exec.map_tasks(nslab, |s| {
+    let lsizes = [0, 1, 2].map(|a| {
+        let f = dims.face_n(a);
+        f[0] * f[1]
+    });
+    for a in 0..3 {
+        let ls = lsizes[a];
+        exec.chunks_mut2(&mut out.c[a], &mut weight[a], ls, |_, u, w| {
+            u.fill(0.0);
+            w.fill(0.0);
+        });
+    }
+    // One slab's scatter into its pieces of the arrays (first face layer `lo[a]` of each).
+    let scatter = |s: usize, lo: [usize; 3], sum: [&mut [f32]; 3], wsum: [&mut [f32]; 3]| {
         let k0 = s * SLAB;
         let k1 = (k0 + SLAB).min(nz);
-        let mut lo = [0usize; 3];
-        let mut layers = [0usize; 3];
-        // Two layers of halo: a trilinear stencil reaches one layer out, and particles may sit up
-        // to a quarter cell outside the cell they are sorted under (see `separate`).
-        for a in 0..3 {
-            let nzf = dims.face_n(a)[2];
-            lo[a] = k0.saturating_sub(HALO);
-            let hi = (k1 + HALO).min(nzf);
-            layers[a] = hi - lo[a];
-        }
-        let mut sum: [Vec<f32>; 3] = [0, 1, 2].map(|a| {
-            let f = dims.face_n(a);
-            vec![0.0; f[0] * f[1] * layers[a]]
-        });
-        let mut wsum = sum.clone();
         let start = idx.start[k0 * layer_cells] as usize;
         let end = idx.start[k1 * layer_cells] as usize;
         for i in start..end {
             let x = p.x[i];
             let v = p.v[i];
-            let g = dims.grid_coords(&x);
+            let sts = dims.stencils(&dims.grid_coords(&x));
             for a in 0..3 {
                 let fnn = dims.face_n(a);
-                let st = Stencil::new(fnn, a, &g);
-                let off = lo[a] * fnn[0] * fnn[1];
-                let (sa, wa) = (&mut sum[a], &mut wsum[a]);
+                let st = sts[a];
+                let off = lo[a] * lsizes[a];
+                let (sa, wa) = (&mut *sum[a], &mut *wsum[a]);
                 if apic {
                     let c = p.affine[i][a];
                     let fc = |b: usize, t: f32| (b as f32 + t) * dims.dx;
@@ -92,35 +85,51 @@ pub fn p2g(
                 }
             }
         }
-        SlabAcc {
-            lo,
-            layers,
-            sum,
-            wsum,
-        }
-    });
-    for a in 0..3 {
-        let f = dims.face_n(a);
-        let lsize = f[0] * f[1];
-        let accs = &accs;
-        exec.chunks_mut2(&mut out.c[a], &mut weight[a], lsize, |s, uc, wc| {
-            let l = s / lsize;
-            uc.fill(0.0);
-            wc.fill(0.0);
-            let s_lo = (l / SLAB).saturating_sub(1);
-            let s_hi = (l / SLAB + 1).min(accs.len() - 1);
-            for acc in &accs[s_lo..=s_hi] {
-                if l < acc.lo[a] || l >= acc.lo[a] + acc.layers[a] {
-                    continue;
-                }
-                let o = (l - acc.lo[a]) * lsize;
-                let (su, sw) = (&acc.sum[a][o..o + lsize], &acc.wsum[a][o..o + lsize]);
-                for i in 0..lsize {
-                    uc[i] += su[i];
-                    wc[i] += sw[i];
-                }
+    };
+    for phase in 0..2 {
+        // The pieces of one phase: slab s (s % 2 == phase) holds face layers
+        // [s SLAB - HALO, (s + 1) SLAB + HALO), clipped to the array.
+        type Piece<'a> = (usize, [usize; 3], [&'a mut [f32]; 3], [&'a mut [f32]; 3]);
+        let mut pieces: Vec<Piece> = Vec::new();
+        let mut rest: [(&mut [f32], &mut [f32], usize); 3] = {
+            let [u0, u1, u2] = &mut out.c;
+            let [w0, w1, w2] = weight;
+            [
+                (u0.as_mut_slice(), w0.as_mut_slice(), 0),
+                (u1.as_mut_slice(), w1.as_mut_slice(), 0),
+                (u2.as_mut_slice(), w2.as_mut_slice(), 0),
+            ]
+        };
+        for s in (phase..nslab).step_by(2) {
+            let mut lo = [0usize; 3];
+            let mut us: [&mut [f32]; 3] = [&mut [], &mut [], &mut []];
+            let mut ws: [&mut [f32]; 3] = [&mut [], &mut [], &mut []];
+            for a in 0..3 {
+                let nzf = dims.face_n(a)[2];
+                let ls = lsizes[a];
+                let l0 = (s * SLAB).saturating_sub(HALO);
+                let l1 = ((s + 1) * SLAB + HALO).min(nzf);
+                let (u, w, at) = std::mem::take(&mut rest[a]);
+                // Skip to l0 (layers no slab of this phase reaches), then take [l0, l1).
+                let (_, u) = u.split_at_mut((l0 - at) * ls);
+                let (_, w) = w.split_at_mut((l0 - at) * ls);
+                let (ua, u) = u.split_at_mut((l1 - l0) * ls);
+                let (wa, w) = w.split_at_mut((l1 - l0) * ls);
+                rest[a] = (u, w, l1);
+                lo[a] = l0;
+                us[a] = ua;
+                ws[a] = wa;
             }
-            for (u, w) in uc.iter_mut().zip(wc.iter()) {
+            pieces.push((s, lo, us, ws));
+        }
+        exec.for_each_item(pieces, |(s, lo, us, ws)| scatter(s, lo, us, ws));
+    }
+    for a in 0..3 {
+        let ls = lsizes[a];
+        let wa = &weight[a];
+        exec.chunks_mut(&mut out.c[a], ls, |s, uc| {
+            let len = uc.len();
+            for (u, w) in uc.iter_mut().zip(&wa[s..s + len]) {
                 *u = if *w > 0.0 { *u / *w } else { 0.0 };
             }
         });

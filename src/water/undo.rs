@@ -5,6 +5,8 @@ use super::host::HostState;
 use super::particles::Particles;
 use super::solids::Solid;
 use super::{emitters::Emitter, Flip, Geometry};
+use crate::math::Vec3;
+use crate::par::{Exec, CHUNK};
 use std::sync::Arc;
 
 /// Everything a step changes that a later step or a reader sees (scratch buffers excluded).
@@ -25,7 +27,18 @@ pub struct WaterUndo {
     host_radius: f32,
 }
 
-fn copy_particles(dst: &mut Particles, src: &Particles) {
+/// `dst = src` with the copy cut into chunks over the workers (reusing `dst`'s buffer).
+pub(crate) fn par_copy<T: Copy + Send + Sync + Default>(exec: &Exec, dst: &mut Vec<T>, src: &[T]) {
+    dst.clear();
+    dst.resize(src.len(), T::default());
+    exec.chunks_mut(dst, CHUNK, |s, c| c.copy_from_slice(&src[s..s + c.len()]));
+}
+
+/// Copies `src` into `dst`. `outputs`: v_prev, force and accel are moved to `dst` instead (by
+/// swapping) and left in `src` as buffers of the right length with stale contents: the water step
+/// overwrites all three for every particle (v_prev from v at its start, force and accel at its
+/// end) before anything reads them.
+fn copy_particles(exec: &Exec, dst: &mut Particles, src: &mut Particles, outputs: bool) {
     // Exhaustive: a new attribute must be copied here too.
     let Particles {
         x,
@@ -37,26 +50,38 @@ fn copy_particles(dst: &mut Particles, src: &Particles) {
         aux,
         affine,
     } = src;
-    dst.x.clone_from(x);
-    dst.v.clone_from(v);
-    dst.v_prev.clone_from(v_prev);
-    dst.force.clone_from(force);
-    dst.accel.clone_from(accel);
-    dst.id.clone_from(id);
-    dst.aux.clone_from(aux);
-    dst.affine.clone_from(affine);
+    par_copy(exec, &mut dst.x, x);
+    par_copy(exec, &mut dst.v, v);
+    par_copy(exec, &mut dst.id, id);
+    par_copy(exec, &mut dst.aux, aux);
+    par_copy(exec, &mut dst.affine, affine);
+    let n = x.len();
+    if outputs {
+        std::mem::swap(&mut dst.v_prev, v_prev);
+        std::mem::swap(&mut dst.force, force);
+        std::mem::swap(&mut dst.accel, accel);
+        v_prev.resize(n, Vec3::zeros());
+        force.resize(n, Vec3::zeros());
+        accel.resize(n, 0.0);
+    } else {
+        par_copy(exec, &mut dst.v_prev, v_prev);
+        par_copy(exec, &mut dst.force, force);
+        par_copy(exec, &mut dst.accel, accel);
+    }
 }
 
 impl Flip {
-    /// Copies the state into `u` (reusing its buffers).
-    pub fn save_into(&self, u: &mut WaterUndo) {
-        copy_particles(&mut u.p, &self.p);
+    /// Copies the state into `u` (reusing its buffers); the step's outputs are moved, not copied
+    /// (see `copy_particles`): only a step may follow, or `restore_from`.
+    pub fn save_into(&mut self, exec: &Exec, u: &mut WaterUndo) {
+        let outputs = !self.is_host_fed();
+        copy_particles(exec, &mut u.p, &mut self.p, outputs);
         u.near_surface.clone_from(&self.near_surface);
         for a in 0..3 {
-            u.grid[a].clone_from(&self.grid.c[a]);
+            par_copy(exec, &mut u.grid[a], &self.grid.c[a]);
         }
         u.grid_valid = self.grid_valid;
-        u.pressure.clone_from(&self.pressure.pressure);
+        par_copy(exec, &mut u.pressure, &self.pressure.pressure);
         u.geometry.clone_from(&self.geometry);
         u.solids.clone_from(&self.solids);
         u.emitters.clone_from(&self.emitters);
