@@ -25,6 +25,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 
 #ifndef SPUME_LIBRARY_PATH
 #define SPUME_LIBRARY_PATH "libspume.so"
@@ -94,6 +95,20 @@ static int thread_count(void)
         if (e->d_name[0] != '.')
             n++;
     closedir(d);
+    return n;
+}
+
+/* Threads of this process once joined threads are gone: a joined thread can stay listed in
+   /proc/self/task for a moment after pthread_join returns (the kernel wakes the joiner before it
+   releases the task), so wait up to 2 s for the count to drop; a thread never joined stays. */
+static int settled_thread_count(int want)
+{
+    struct timespec ms = {0, 1000000};
+    int i, n = thread_count();
+    for (i = 0; i < 2000 && n != want; i++) {
+        nanosleep(&ms, NULL);
+        n = thread_count();
+    }
     return n;
 }
 
@@ -229,7 +244,7 @@ int main(int argc, char **argv)
             printf("round 1: %zu water particles, %zu foam, water hash %016llx in every thread\n",
                    jobs[0].water, jobs[0].foam, (unsigned long long)first_hash);
 
-        if (thread_count() != 1)
+        if (settled_thread_count(1) != 1)
             die("threads are left after every simulation was destroyed (workers not joined)",
                 NULL);
         if (dlclose(lib) != 0)
