@@ -1327,6 +1327,15 @@ SpumeStatus spume_sim_get_info(const struct SpumeSim *sim, struct SpumeSimInfo *
  */
 SpumeStatus spume_sim_get_stats(const struct SpumeSim *sim, struct SpumeStats *out);
 
+/**
+ * A hash of everything the simulation is: every water and foam particle attribute, the grid
+ * velocity, the screen maps, the solids, emitters, kill regions, force fields, camera and gravity,
+ * time and step count (not the timings of SpumeStats). A refused call (any status but SPUME_OK)
+ * leaves it unchanged; the same calls give the same hash on every run and for any worker_count.
+ * For tests and determinism checks: it may change between library versions.
+ */
+SpumeStatus spume_sim_state_hash(const struct SpumeSim *sim, uint64_t *out_hash);
+
 #ifdef __cplusplus
 }  // extern "C"
 #endif  // __cplusplus

@@ -303,7 +303,9 @@ impl SimDesc {
                 "the grid must be at least 2 cells along each axis, got {n:?}: make cell_size smaller or the domain larger"
             )));
         }
-        let cells = n.iter().map(|&v| v as u128).product::<u128>();
+        // Saturating: three axes of up to usize::MAX cells (an infinite extent / cell_size) would
+        // overflow even u128 (found by tests/fuzz_capi.rs).
+        let cells = n.iter().fold(1u128, |c, &v| c.saturating_mul(v as u128));
         if cells > MAX_CELLS as u128 {
             return Err(Error::new(
                 crate::ErrorKind::CapacityExceeded,

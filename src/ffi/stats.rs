@@ -2,7 +2,7 @@
 
 use super::status::*;
 use super::versioned::{versioned, write_versioned, Versioned};
-use super::{finish, req, with_sim, SpumeSim};
+use super::{finish, req, req_mut, with_sim, SpumeSim};
 
 /// What a simulation is, after create: the grid the desc gave (the domain rounded up to whole
 /// cells) and the size of a water particle. Set struct_size = sizeof(SpumeSimInfo) first.
@@ -260,6 +260,24 @@ pub unsafe extern "C" fn spume_sim_get_stats(
             v.baseline_sectors = m.sectors;
         }
         write_versioned(out, &v, "stats")
+    });
+    finish(sim, r)
+}
+
+/// A hash of everything the simulation is: every water and foam particle attribute, the grid
+/// velocity, the screen maps, the solids, emitters, kill regions, force fields, camera and gravity,
+/// time and step count (not the timings of SpumeStats). A refused call (any status but SPUME_OK)
+/// leaves it unchanged; the same calls give the same hash on every run and for any worker_count.
+/// For tests and determinism checks: it may change between library versions.
+#[no_mangle]
+pub unsafe extern "C" fn spume_sim_state_hash(
+    sim: *const SpumeSim,
+    out_hash: *mut u64,
+) -> SpumeStatus {
+    let r = with_sim(sim, |s| {
+        let o = req_mut(out_hash, "out_hash")?;
+        *o = s.sim.state_hash() ^ s.generation.wrapping_mul(0x9e37_79b9_7f4a_7c15);
+        Ok(())
     });
     finish(sim, r)
 }

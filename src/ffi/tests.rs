@@ -259,3 +259,126 @@ fn create_errors_reach_the_thread_and_truncate_cleanly() {
         SPUME_ERR_NULL_ARGUMENT
     );
 }
+
+// Findings of the C API fuzzer (tests/fuzz_capi.rs), each once a panic behind SPUME_ERR_PANICKED.
+
+#[test]
+fn fuzz_infinite_grid_is_refused_not_overflowed() {
+    // (2e30 m / 1e-3 m) cells per axis saturate to usize::MAX; their product overflowed u128.
+    let mut d = default_sim_desc();
+    d.domain_min = [-1e30; 3];
+    d.domain_max = [1e30; 3];
+    d.cell_size = 1e-3;
+    let mut out = std::ptr::null_mut();
+    assert_eq!(
+        unsafe { spume_sim_create(&d, &mut out) },
+        SPUME_ERR_CAPACITY_EXCEEDED
+    );
+    assert!(out.is_null());
+    assert!(last_error(std::ptr::null()).contains("cells"));
+}
+
+#[test]
+fn fuzz_step_with_a_huge_cfl_is_refused_and_changes_nothing() {
+    // Gravity 1e30 m/s^2 gives a CFL number above 2^64: the extrapolation's layer count overflowed.
+    let sim = new_sim();
+    let (lo, hi, v) = ([0.0f32; 3], [0.25f32, 0.2, 0.25], [0.0f32; 3]);
+    assert_eq!(
+        unsafe { spume_sim_add_fluid_box(sim, lo.as_ptr(), hi.as_ptr(), v.as_ptr()) },
+        SPUME_OK
+    );
+    let g = [0.0f32, -1e30, 0.0];
+    assert_eq!(unsafe { spume_sim_set_gravity(sim, g.as_ptr()) }, SPUME_OK);
+    let mut before = 0u64;
+    assert_eq!(unsafe { spume_sim_state_hash(sim, &mut before) }, SPUME_OK);
+    assert_eq!(
+        unsafe { spume_sim_step(sim, 1.0 / 60.0) },
+        SPUME_ERR_NUMERICAL,
+        "{}",
+        last_error(sim)
+    );
+    let mut after = 0u64;
+    assert_eq!(unsafe { spume_sim_state_hash(sim, &mut after) }, SPUME_OK);
+    assert_eq!(before, after);
+    // Without the guard the first step keeps speeds of ~1e28 m/s; the second starts at CFL ~1e27.
+    assert_eq!(unsafe { spume_sim_set_numerical_guard(sim, 0) }, SPUME_OK);
+    for _ in 0..2 {
+        assert_eq!(unsafe { spume_sim_step(sim, 1.0 / 60.0) }, SPUME_OK);
+    }
+    unsafe { spume_sim_destroy(sim) };
+}
+
+#[test]
+fn fuzz_mesh_spanning_all_of_f32_is_refused() {
+    // A mesh from -f32::MAX to f32::MAX: its extent is infinite and its distance cache had 1 node
+    // a side, which the next step indexed out of range.
+    let sim = new_sim();
+    let m = f32::MAX;
+    let pos: Vec<[f32; 3]> = (0..8)
+        .map(|k| [0, 1, 2].map(|a| if k & (1 << a) != 0 { m } else { -m }))
+        .collect();
+    let idx: [u32; 36] = [
+        0, 2, 1, 1, 2, 3, 4, 5, 6, 5, 7, 6, 0, 1, 4, 1, 5, 4, 2, 6, 3, 3, 6, 7, 0, 4, 2, 2, 4, 6,
+        1, 3, 5, 3, 7, 5,
+    ];
+    let mut id = 0;
+    let st = unsafe {
+        spume_sim_add_solid_mesh(
+            sim,
+            pos.as_ptr() as *const f32,
+            8,
+            idx.as_ptr(),
+            36,
+            &mut id,
+        )
+    };
+    assert_eq!(st, SPUME_ERR_INVALID_ARGUMENT);
+    assert!(
+        last_error(sim).contains("from the origin"),
+        "{}",
+        last_error(sim)
+    );
+    assert_eq!(unsafe { spume_sim_step(sim, 1.0 / 60.0) }, SPUME_OK);
+    unsafe { spume_sim_destroy(sim) };
+}
+
+#[test]
+fn fuzz_look_at_with_planes_closer_than_f32_epsilon_is_refused() {
+    // nalgebra's perspective asserts far - near > f32::EPSILON; ours only checked 1e-5 of far.
+    let mut c = std::mem::MaybeUninit::<SpumeCameraDesc>::zeroed();
+    let size = std::mem::size_of::<SpumeCameraDesc>();
+    assert_eq!(
+        unsafe { spume_camera_desc_init(c.as_mut_ptr(), SPUME_ABI_VERSION, size) },
+        SPUME_OK
+    );
+    let (eye, target, up) = ([0.0f32, 0.0, 1.0], [0.0f32; 3], [0.0f32, 1.0, 0.0]);
+    let look = |c: *mut SpumeCameraDesc, eye: &[f32; 3], target: &[f32; 3], near, far| unsafe {
+        spume_camera_look_at(
+            c,
+            eye.as_ptr(),
+            target.as_ptr(),
+            up.as_ptr(),
+            1.0,
+            near,
+            far,
+            64,
+            48,
+        )
+    };
+    assert_eq!(
+        look(c.as_mut_ptr(), &eye, &target, 1e-30, 1e-10),
+        SPUME_ERR_INVALID_ARGUMENT
+    );
+    // Points so far apart that their difference overflows: refused, not NaN matrices.
+    assert_eq!(
+        look(
+            c.as_mut_ptr(),
+            &[0.0, 0.0, -3e38],
+            &[0.0, 0.0, 3e38],
+            0.1,
+            10.0
+        ),
+        SPUME_ERR_INVALID_ARGUMENT
+    );
+    assert_eq!(look(c.as_mut_ptr(), &eye, &target, 1e-3, 10.0), SPUME_OK);
+}

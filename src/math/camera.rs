@@ -268,9 +268,11 @@ pub fn look_at(
             "fov_y must be in (0, pi) radians, got {fov_y}"
         )));
     }
-    if !(near > 0.0 && far > near && far - near > 1e-5 * far) {
+    // nalgebra's perspective asserts far - near > f32::EPSILON (absolute): 1e-6 m keeps clear of
+    // that panic (found by tests/fuzz_capi.rs with near 1e-30, far 1e-10).
+    if !(near > 0.0 && far > near && far - near > 1e-5 * far && far - near > 1e-6) {
         return Err(Error::invalid(format!(
-            "need 0 < near < far (apart by more than 1e-5 of far), got near {near}, far {far}"
+            "need 0 < near < far (apart by more than 1e-6 m and 1e-5 of far), got near {near}, far {far}"
         )));
     }
     if viewport[0] == 0 || viewport[1] == 0 || viewport[0] > 65536 || viewport[1] > 65536 {
@@ -286,6 +288,12 @@ pub fn look_at(
     let mut p = [0f32; 16];
     v.copy_from_slice(view.as_slice());
     p.copy_from_slice(proj.as_slice());
+    if v.iter().chain(&p).any(|x| !x.is_finite()) {
+        return Err(Error::invalid(format!(
+            "look-at gives a non-finite matrix (eye {eye:?}, target {target:?}, up {up:?}): keep \
+             the points within about 1e18 m of each other"
+        )));
+    }
     Ok(CameraDesc {
         view: v,
         projection: p,

@@ -209,11 +209,24 @@ impl Simulation {
 
     /// A hash of the simulation's state: every water and foam particle attribute, the grid
     /// velocity, the screen maps, the solids' and emitters' motion, time and step count (not the
-    /// timings). Equal hashes before and after a refused call show it changed nothing.
+    /// timings), and the scene's settings (camera, emitters, kill regions, force fields, scripted
+    /// motions, the next ids, the guard switch, the host's pending frame). Equal hashes before and
+    /// after a refused call show it changed nothing (`tests/fuzz_capi.rs` checks every call).
     pub fn state_hash(&self) -> u64 {
         let mut h = Hasher(0x243f_6a88_85a3_08d3);
         let w = &self.water;
         let p = &w.p;
+        h.u64(self.next_object as u64);
+        h.u64(self.guard_on as u64);
+        h.debug(&self.camera);
+        h.debug(&self.tracks);
+        h.debug(&w.kills);
+        h.debug(&w.fields);
+        for e in &w.emitters {
+            h.debug(&e.desc);
+        }
+        h.u64(w.solids.len() as u64);
+        w.hash_host(&mut |word| h.u64(word));
         h.u64(w.time.to_bits());
         h.u64(w.steps);
         h.f32(&[self.last_dt]);
@@ -282,6 +295,17 @@ struct Hasher(u64);
 impl Hasher {
     fn u64(&mut self, w: u64) {
         self.0 = (self.0.rotate_left(5) ^ w).wrapping_mul(0x517c_c1b7_2722_0a95);
+    }
+    /// Small settings (cameras, force fields, ...): their Debug text, which prints every f32 so
+    /// that it reads back bit for bit.
+    fn debug(&mut self, v: &impl std::fmt::Debug) {
+        let s = format!("{v:?}");
+        self.u64(s.len() as u64);
+        for c in s.as_bytes().chunks(8) {
+            let mut w = [0u8; 8];
+            w[..c.len()].copy_from_slice(c);
+            self.u64(u64::from_le_bytes(w));
+        }
     }
     fn u64s(&mut self, ws: &[u64]) {
         self.u64(ws.len() as u64);

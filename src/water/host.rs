@@ -88,6 +88,51 @@ fn bad(i: usize, what: &str, v: &[f32; 3], why: &str) -> Error {
 }
 
 impl Flip {
+    /// Feeds the water's id counter and the host-water state (the pending frame, the last frame's
+    /// ids) to `f`, word by word, for `Simulation::state_hash`.
+    pub(crate) fn hash_host(&self, f: &mut dyn FnMut(u64)) {
+        f(self.next_id);
+        f(self.host_radius.to_bits() as u64);
+        let Some(h) = &self.host else {
+            return;
+        };
+        let vecs = |v: &[Vec3], f: &mut dyn FnMut(u64)| {
+            f(v.len() as u64);
+            for p in v {
+                for c in p.iter() {
+                    f(c.to_bits() as u64);
+                }
+            }
+        };
+        f(h.frames);
+        f(h.host_ids.len() as u64);
+        h.host_ids.iter().for_each(|&i| f(i));
+        f(h.slot.len() as u64);
+        h.slot.iter().for_each(|&i| f(i as u64));
+        match &h.pending {
+            None => f(0),
+            Some(p) => {
+                f(1);
+                vecs(&p.x, f);
+                vecs(&p.v, f);
+                match &p.acc {
+                    None => f(0),
+                    Some(a) => vecs(a, f),
+                }
+                match &p.host_ids {
+                    None => f(u64::MAX),
+                    Some(ids) => {
+                        f(ids.len() as u64);
+                        ids.iter().for_each(|&i| f(i));
+                    }
+                }
+                f(p.prev.len() as u64);
+                p.prev.iter().for_each(|&i| f(i as u64));
+                f(p.radius.to_bits() as u64);
+            }
+        }
+    }
+
     /// True when the water comes from the host.
     pub fn is_host_fed(&self) -> bool {
         self.host.is_some()

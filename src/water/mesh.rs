@@ -14,6 +14,8 @@ const LEAF_SIZE: usize = 4;
 const STACK_SIZE: usize = 64;
 /// Largest supported triangle count (keeps edge slots clear of the markers below).
 const MAX_TRIANGLES: usize = 1 << 30;
+/// Largest |coordinate| of a mesh vertex (m).
+const MAX_COORDINATE: f32 = 1e30;
 /// Edge-slot marker: the edge has one triangle.
 const OPEN: u32 = u32::MAX;
 /// Edge-slot marker: the edge has three or more triangles.
@@ -363,6 +365,15 @@ fn validate_basic(positions: &[V3], indices: &[u32]) -> Result<Vec<[u32; 3]>> {
         if !p.iter().all(|c| c.is_finite()) {
             return Err(Error::invalid(format!(
                 "mesh vertex {i} has a non-finite position [{}, {}, {}]; all positions must be finite",
+                p.x, p.y, p.z
+            )));
+        }
+        // Beyond this the bounding box's extent (and the distance cache sized from it) overflows
+        // f32 (a panic found by tests/fuzz_capi.rs: vertices at +-f32::MAX).
+        if p.iter().any(|c| c.abs() > MAX_COORDINATE) {
+            return Err(Error::invalid(format!(
+                "mesh vertex {i} at [{}, {}, {}] is more than {MAX_COORDINATE:e} m from the origin; \
+                 give the mesh in metres, near the simulated domain",
                 p.x, p.y, p.z
             )));
         }

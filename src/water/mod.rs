@@ -427,7 +427,9 @@ impl Flip {
             tm.pressure_ms += ms(t0);
 
             let t0 = Instant::now();
-            let layers = (st.cfl.ceil() as usize + 2).min(8);
+            // cfl may be huge or infinite on a blowing-up step (the guard then refuses it): clamp
+            // before the cast and the add (an overflow found by tests/fuzz_capi.rs).
+            let layers = st.cfl.ceil().clamp(0.0, 6.0) as usize + 2;
             extrapolate::extrapolate(exec, &self.dims, &mut self.grid, &mut self.valid, layers);
             self.grid_valid = true;
             tm.extrapolate_ms += ms(t0);

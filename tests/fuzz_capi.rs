@@ -1,0 +1,190 @@
+//! Fuzzing the C API on stable Rust (issue 14, item 3): proptest generates byte strings that
+//! `tests/fuzz/harness.rs` decodes into sequences of C API calls with valid and hostile arguments
+//! and checks call by call (see there for the invariants). Failing inputs are shrunk; their seeds
+//! go to `tests/fuzz/capi.proptest-regressions` and the shrunk bytes to `tests/fuzz/corpus/`,
+//! which every run replays first (with the corpus of the coverage-guided target, `fuzz/`).
+//!
+//! ```text
+//! cargo test --test fuzz_capi                                     # 256 cases, fixed seed (a few s)
+//! SPUME_FUZZ_SECONDS=300 cargo test --test fuzz_capi -- --nocapture   # CI: 5 minutes, new seed
+//! SPUME_FUZZ_SECONDS=3600 nice -n 10 cargo test --test fuzz_capi -- --nocapture   # an hour
+//! SPUME_FUZZ_SEED=1234 ...            # replay a run's seed (printed at its start)
+//! PROPTEST_CASES=500 ...              # cases per batch (default 256)
+//! ```
+
+#[path = "fuzz/harness.rs"]
+mod harness;
+
+use proptest::collection::vec;
+use proptest::prelude::any;
+use proptest::test_runner::{
+    Config, FileFailurePersistence, RngAlgorithm, TestCaseError, TestError, TestRng, TestRunner,
+};
+use std::cell::RefCell;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+const REGRESSIONS: &str = "tests/fuzz/capi.proptest-regressions";
+
+fn root() -> &'static Path {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn env_num<T: std::str::FromStr>(name: &str) -> Option<T> {
+    std::env::var(name).ok().map(|v| {
+        v.trim()
+            .parse()
+            .unwrap_or_else(|_| panic!("{name} = {v:?} is not a number"))
+    })
+}
+
+/// Every committed input: the shrunk failures of this driver and the coverage-guided corpus.
+fn corpus_files() -> Vec<PathBuf> {
+    let mut files = Vec::new();
+    for dir in ["tests/fuzz/corpus", "fuzz/corpus/capi"] {
+        let Ok(rd) = std::fs::read_dir(root().join(dir)) else {
+            continue;
+        };
+        for e in rd.flatten() {
+            if e.path().is_file() {
+                files.push(e.path());
+            }
+        }
+    }
+    files.sort();
+    files
+}
+
+#[test]
+fn committed_corpus_replays_clean() {
+    let files = corpus_files();
+    let t0 = Instant::now();
+    let mut total = harness::Tally::default();
+    for f in &files {
+        let data = std::fs::read(f).unwrap();
+        let t = std::panic::catch_unwind(|| harness::run(&data))
+            .unwrap_or_else(|_| panic!("{} fails (see the panic above)", f.display()));
+        total.add(&t);
+    }
+    println!(
+        "corpus: {} inputs, {} C calls ({} OK), {} simulations, {} steps in {:.1} s",
+        files.len(),
+        total.calls,
+        total.ok,
+        total.created,
+        total.steps,
+        t0.elapsed().as_secs_f64()
+    );
+}
+
+#[test]
+fn c_api_survives_random_call_sequences() {
+    let seconds: Option<f64> = env_num("SPUME_FUZZ_SECONDS");
+    let seed: u64 = env_num("SPUME_FUZZ_SEED").unwrap_or_else(|| match seconds {
+        // Timed runs explore: a new seed each time (printed, so that a run can be replayed).
+        Some(_) => std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .unwrap()
+            .as_nanos() as u64,
+        None => 0x5eed_f00d,
+    });
+    let batch: u32 = env_num("PROPTEST_CASES").unwrap_or(256);
+    println!(
+        "fuzz_capi: seed {seed}, {batch} cases per batch, {}",
+        seconds.map_or("one batch".to_string(), |s| format!("for {s} s"))
+    );
+    let t0 = Instant::now();
+    let total = RefCell::new(harness::Tally::default());
+    let execs = RefCell::new(0u64);
+    let mut batches = 0u64;
+    loop {
+        let config = Config {
+            cases: batch,
+            failure_persistence: Some(Box::new(FileFailurePersistence::Direct(REGRESSIONS))),
+            max_shrink_iters: 1024,
+            max_shrink_time: 120_000,
+            ..Config::default()
+        };
+        let mut key = [0u8; 32];
+        key[..8].copy_from_slice(&seed.to_le_bytes());
+        key[8..16].copy_from_slice(&batches.to_le_bytes());
+        let rng = TestRng::from_seed(RngAlgorithm::ChaCha, &key);
+        let mut runner = TestRunner::new_with_rng(config, rng);
+        let r = runner.run(&vec(any::<u8>(), 0..700), |data| {
+            let n = {
+                let mut e = execs.borrow_mut();
+                *e += 1;
+                *e
+            };
+            let t = harness::run(&data);
+            // Determinism: every fourth case runs twice and must end with the same hashes.
+            if n % 4 == 0 {
+                let again = harness::run(&data);
+                if again.final_hashes != t.final_hashes {
+                    return Err(TestCaseError::fail(format!(
+                        "the same calls gave different state hashes: {:x?} then {:x?}",
+                        t.final_hashes, again.final_hashes
+                    )));
+                }
+            }
+            total.borrow_mut().add(&t);
+            Ok(())
+        });
+        batches += 1;
+        if let Err(e) = r {
+            if let TestError::Fail(_, data) = &e {
+                let dir = root().join("tests/fuzz/corpus");
+                std::fs::create_dir_all(&dir).unwrap();
+                let name = format!("fail-{:016x}", fnv(data));
+                std::fs::write(dir.join(&name), data).unwrap();
+                eprintln!(
+                    "shrunk input written to tests/fuzz/corpus/{name}: commit it with the fix"
+                );
+            }
+            panic!("fuzz_capi (seed {seed}, batch {}): {e}", batches - 1);
+        }
+        if seconds.is_none_or(|s| t0.elapsed().as_secs_f64() >= s) {
+            break;
+        }
+    }
+    let t = total.borrow();
+    let secs = t0.elapsed().as_secs_f64();
+    println!(
+        "fuzz_capi: {} cases ({} batches) in {:.0} s: {} C calls ({:.0}/s), {} OK; {} simulations, {} steps",
+        execs.borrow(),
+        batches,
+        secs,
+        t.calls,
+        t.calls as f64 / secs,
+        t.ok,
+        t.created,
+        t.steps
+    );
+    let names = [
+        "OK",
+        "NULL_ARGUMENT",
+        "INVALID_ARGUMENT",
+        "ABI_MISMATCH",
+        "NOT_FOUND",
+        "CAPACITY_EXCEEDED",
+        "BUFFER_TOO_SMALL",
+        "IO",
+        "PANICKED",
+        "POISONED",
+        "NUMERICAL",
+        "other",
+    ];
+    let by: Vec<String> = names
+        .iter()
+        .zip(t.by_status)
+        .filter(|(_, n)| *n > 0)
+        .map(|(s, n)| format!("{s} {n}"))
+        .collect();
+    println!("fuzz_capi: statuses: {}", by.join(", "));
+}
+
+fn fnv(data: &[u8]) -> u64 {
+    data.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, &b| {
+        (h ^ b as u64).wrapping_mul(0x0100_0000_01b3)
+    })
+}
