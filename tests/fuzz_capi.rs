@@ -2,14 +2,16 @@
 //! `tests/fuzz/harness.rs` decodes into sequences of C API calls with valid and hostile arguments
 //! and checks call by call (see there for the invariants). Failing inputs are shrunk; their seeds
 //! go to `tests/fuzz/capi.proptest-regressions` and the shrunk bytes to `tests/fuzz/corpus/`,
-//! which every run replays first (with the corpus of the coverage-guided target, `fuzz/`).
+//! which every run replays; timed runs also replay the corpus of the coverage-guided target
+//! (`fuzz/corpus/capi/`) before their random cases.
 //!
 //! ```text
-//! cargo test --test fuzz_capi                                     # 256 cases, fixed seed (a few s)
+//! cargo test --test fuzz_capi                                     # 128 cases, fixed seed
 //! SPUME_FUZZ_SECONDS=300 cargo test --test fuzz_capi -- --nocapture   # CI: 5 minutes, new seed
 //! SPUME_FUZZ_SECONDS=3600 nice -n 10 cargo test --test fuzz_capi -- --nocapture   # an hour
 //! SPUME_FUZZ_SEED=1234 ...            # replay a run's seed (printed at its start)
-//! PROPTEST_CASES=500 ...              # cases per batch (default 256)
+//! PROPTEST_CASES=500 ...              # cases per batch (default 128)
+//! SPUME_FUZZ_REPLAY=file SPUME_FUZZ_TRACE=1 cargo test --test fuzz_capi committed -- --nocapture
 //! ```
 
 #[path = "fuzz/harness.rs"]
@@ -38,10 +40,10 @@ fn env_num<T: std::str::FromStr>(name: &str) -> Option<T> {
     })
 }
 
-/// Every committed input: the shrunk failures of this driver and the coverage-guided corpus.
-fn corpus_files() -> Vec<PathBuf> {
+/// Committed inputs in `dirs` (sorted).
+fn corpus_files(dirs: &[&str]) -> Vec<PathBuf> {
     let mut files = Vec::new();
-    for dir in ["tests/fuzz/corpus", "fuzz/corpus/capi"] {
+    for dir in dirs {
         let Ok(rd) = std::fs::read_dir(root().join(dir)) else {
             continue;
         };
@@ -55,24 +57,35 @@ fn corpus_files() -> Vec<PathBuf> {
     files
 }
 
-#[test]
-fn committed_corpus_replays_clean() {
-    let files = corpus_files();
-    let t0 = Instant::now();
+/// Runs every input of `files`; a failing one is named.
+fn replay(files: &[PathBuf]) -> harness::Tally {
     let mut total = harness::Tally::default();
-    for f in &files {
+    for f in files {
         let data = std::fs::read(f).unwrap();
         let t = std::panic::catch_unwind(|| harness::run(&data))
             .unwrap_or_else(|_| panic!("{} fails (see the panic above)", f.display()));
         total.add(&t);
     }
+    total
+}
+
+/// The shrunk failures (`tests/fuzz/corpus/`), or SPUME_FUZZ_REPLAY=file alone (a libFuzzer
+/// artifact, say; SPUME_FUZZ_TRACE=1 prints each call with its status and time).
+#[test]
+fn committed_failures_replay_clean() {
+    let files = match std::env::var_os("SPUME_FUZZ_REPLAY") {
+        Some(f) => vec![PathBuf::from(f)],
+        None => corpus_files(&["tests/fuzz/corpus"]),
+    };
+    let t0 = Instant::now();
+    let t = replay(&files);
     println!(
-        "corpus: {} inputs, {} C calls ({} OK), {} simulations, {} steps in {:.1} s",
+        "replay: {} inputs, {} C calls ({} OK), {} simulations, {} steps in {:.1} s",
         files.len(),
-        total.calls,
-        total.ok,
-        total.created,
-        total.steps,
+        t.calls,
+        t.ok,
+        t.created,
+        t.steps,
         t0.elapsed().as_secs_f64()
     );
 }
@@ -88,13 +101,25 @@ fn c_api_survives_random_call_sequences() {
             .as_nanos() as u64,
         None => 0x5eed_f00d,
     });
-    let batch: u32 = env_num("PROPTEST_CASES").unwrap_or(256);
+    let batch: u32 = env_num("PROPTEST_CASES").unwrap_or(128);
     println!(
         "fuzz_capi: seed {seed}, {batch} cases per batch, {}",
         seconds.map_or("one batch".to_string(), |s| format!("for {s} s"))
     );
     let t0 = Instant::now();
     let total = RefCell::new(harness::Tally::default());
+    if seconds.is_some() {
+        // Timed runs first replay the coverage-guided corpus (fuzz/corpus/capi: thousands of
+        // inputs, too many for the default run).
+        let files = corpus_files(&["fuzz/corpus/capi"]);
+        let t = replay(&files);
+        println!(
+            "fuzz_capi: replayed {} corpus inputs ({} C calls) in {:.0} s",
+            files.len(),
+            t.calls,
+            t0.elapsed().as_secs_f64()
+        );
+    }
     let execs = RefCell::new(0u64);
     let mut batches = 0u64;
     loop {

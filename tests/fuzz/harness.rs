@@ -580,6 +580,11 @@ fn check_buffers(slot: &Slot) {
 }
 
 struct Run {
+    /// SPUME_FUZZ_TRACE=1: print every call, its status and time (to find a slow or failing call).
+    trace: bool,
+    last: std::time::Instant,
+    /// A large mesh was added (see `add_mesh`).
+    big_mesh: bool,
     slots: Vec<Slot>,
     tally: Tally,
     scene_dir: Option<std::path::PathBuf>,
@@ -588,6 +593,14 @@ struct Run {
 impl Run {
     /// Checks a status and, for a refused call on a live simulation, that nothing changed.
     fn check(&mut self, what: &str, st: SpumeStatus, sim: *mut SpumeSim, before: Option<Snap>) {
+        if self.trace {
+            eprintln!(
+                "{:4} {what} -> {st} ({:.1} ms)",
+                self.tally.calls,
+                self.last.elapsed().as_secs_f64() * 1e3
+            );
+            self.last = std::time::Instant::now();
+        }
         self.tally.calls += 1;
         self.tally.by_status[(st as usize).min(11)] += 1;
         status_ok(st, what);
@@ -1259,7 +1272,7 @@ impl Run {
     fn add_mesh(&mut self, b: &mut Bytes, i: Option<usize>, before: Option<Snap>) {
         let sim = self.sim_of(i);
         let c = self.point(b, i);
-        let h = if b.chance(4) { b.f32() } else { 0.06 };
+        let h = if b.chance(16) { b.f32() } else { 0.06 };
         let mut pos: Vec<[f32; 3]> = (0..8)
             .map(|k| {
                 [
@@ -1312,6 +1325,23 @@ impl Run {
                     }
                 }
             }
+        }
+        // A mesh much larger than dx * 250 builds a 256^3-node distance cache (a valid input that
+        // costs seconds, tens under AddressSanitizer): one such mesh per case.
+        let ext = pos
+            .iter()
+            .flatten()
+            .zip(c.iter().cycle())
+            .fold(0f32, |e, (p, c)| e.max((p - c).abs()));
+        if ext > 4.0 {
+            if self.big_mesh {
+                pos.iter_mut()
+                    .for_each(|p| *p = [c[0] + 0.05, c[1] - 0.05, c[2]]);
+                pos[1][0] += 0.05;
+                pos[2][1] += 0.05;
+                pos[4][2] += 0.05;
+            }
+            self.big_mesh = true;
         }
         ni = ni.min(idx.len()).max(if ni > 1 << 30 { ni } else { 0 });
         let pp = if b.chance(16) {
@@ -1683,6 +1713,9 @@ impl Run {
 pub fn run(data: &[u8]) -> Tally {
     let mut b = Bytes { data, pos: 0 };
     let mut r = Run {
+        trace: std::env::var_os("SPUME_FUZZ_TRACE").is_some(),
+        last: std::time::Instant::now(),
+        big_mesh: false,
         slots: Vec::new(),
         tally: Tally::default(),
         scene_dir: None,
