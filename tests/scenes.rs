@@ -331,3 +331,21 @@ fn keyframes_move_the_centre_and_turn_about_it() {
     }
     assert!(b.sim.inside_solid([0.25, 0.25, 0.43]));
 }
+
+#[cfg(unix)]
+#[test]
+fn endless_scene_and_mesh_files_are_refused() {
+    // read_to_string of /dev/zero never ends (it reads until memory runs out): capped reads.
+    let Err(e) = Scene::from_file("/dev/zero") else {
+        panic!("/dev/zero read as a scene")
+    };
+    assert!(e.to_string().contains("larger than 16 MiB"), "{e}");
+    let mesh = write(
+        "endless_mesh.toml",
+        &format!("{BASE}\n[[solid]]\ntype = \"mesh\"\npath = \"/dev/zero\"\n"),
+    );
+    let Err(e) = Scene::from_file(&mesh).and_then(|s| s.build(None).map(|_| ())) else {
+        panic!("/dev/zero read as a mesh")
+    };
+    assert!(e.to_string().contains("larger than 256 MiB"), "{e}");
+}

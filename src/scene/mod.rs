@@ -85,11 +85,33 @@ pub struct Built {
     pub camera: Option<Camera>,
 }
 
+/// Largest scene file read (bytes).
+const MAX_SCENE_BYTES: u64 = 16 << 20;
+/// Largest OBJ file a scene's mesh solid reads (bytes; about 5 M triangles).
+const MAX_OBJ_BYTES: u64 = 256 << 20;
+
+/// Reads a text file of at most `max` bytes: a bigger one (or an endless one such as /dev/zero,
+/// which read_to_string would read until memory runs out) is an error.
+fn read_text(path: &Path, max: u64) -> std::io::Result<String> {
+    use std::io::Read;
+    let mut text = String::new();
+    std::fs::File::open(path)?
+        .take(max + 1)
+        .read_to_string(&mut text)?;
+    if text.len() as u64 > max {
+        return Err(std::io::Error::other(format!(
+            "it is larger than {} MiB",
+            max >> 20
+        )));
+    }
+    Ok(text)
+}
+
 impl Scene {
     /// Reads and checks a scene file.
     pub fn from_file(path: impl AsRef<Path>) -> Result<Scene> {
         let path = path.as_ref();
-        let text = std::fs::read_to_string(path).map_err(|e| {
+        let text = read_text(path, MAX_SCENE_BYTES).map_err(|e| {
             Error::new(
                 ErrorKind::Io,
                 format!("cannot read scene file {}: {e}", path.display()),
@@ -787,7 +809,7 @@ impl Scene {
                             .as_ref()
                             .map(|b| b.join(path))
                             .unwrap_or_else(|| PathBuf::from(path));
-                        let t = std::fs::read_to_string(&full).map_err(|e| {
+                        let t = read_text(&full, MAX_OBJ_BYTES).map_err(|e| {
                             Error::new(
                                 ErrorKind::Io,
                                 format!(

@@ -277,7 +277,7 @@ const NUMBERS: [&str; 24] = [
 ];
 
 /// Lines a mutation inserts.
-const LINES: [&str; 22] = [
+const LINES: [&str; 23] = [
     "[sim]",
     "[foam]",
     "[camera]",
@@ -291,6 +291,7 @@ const LINES: [&str; 22] = [
     "type = \"sphere\"",
     "path = \"u_corridor.obj\"",
     "path = \"/dev/null\"",
+    "path = \"/dev/zero\"",
     "path = \"missing.obj\"",
     "min = [0.1, 0.1, 0.1]",
     "max = [0.0, 0.0, 0.0]",
@@ -809,6 +810,7 @@ impl Run {
             2 => Some(CString::new(dir.to_str().unwrap()).unwrap()),
             3 => Some(CString::new(vec![0xffu8, 0xfe, b'x']).unwrap()),
             4 => Some(CString::new("").unwrap()),
+            5 => Some(CString::new("/dev/zero").unwrap()),
             _ => Some(CString::new(path.to_str().unwrap()).unwrap()),
         };
         let size = match b.below(16) {
