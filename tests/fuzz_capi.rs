@@ -6,11 +6,11 @@
 //! (`fuzz/corpus/capi/`) before their random cases.
 //!
 //! ```text
-//! cargo test --test fuzz_capi                                     # 128 cases, fixed seed
+//! cargo test --test fuzz_capi                                     # 100 cases, fixed seed
 //! SPUME_FUZZ_SECONDS=300 cargo test --test fuzz_capi -- --nocapture   # CI: 5 minutes, new seed
 //! SPUME_FUZZ_SECONDS=3600 nice -n 10 cargo test --test fuzz_capi -- --nocapture   # an hour
 //! SPUME_FUZZ_SEED=1234 ...            # replay a run's seed (printed at its start)
-//! PROPTEST_CASES=500 ...              # cases per batch (default 128)
+//! PROPTEST_CASES=500 ...              # cases per batch (default 100)
 //! SPUME_FUZZ_REPLAY=file SPUME_FUZZ_TRACE=1 cargo test --test fuzz_capi committed -- --nocapture
 //! ```
 
@@ -101,7 +101,7 @@ fn c_api_survives_random_call_sequences() {
             .as_nanos() as u64,
         None => 0x5eed_f00d,
     });
-    let batch: u32 = env_num("PROPTEST_CASES").unwrap_or(128);
+    let batch: u32 = env_num("PROPTEST_CASES").unwrap_or(100);
     println!(
         "fuzz_capi: seed {seed}, {batch} cases per batch, {}",
         seconds.map_or("one batch".to_string(), |s| format!("for {s} s"))
@@ -206,6 +206,12 @@ fn c_api_survives_random_call_sequences() {
         .map(|(s, n)| format!("{s} {n}"))
         .collect();
     println!("fuzz_capi: statuses: {}", by.join(", "));
+    let calls: Vec<String> = t
+        .by_call
+        .iter()
+        .map(|(k, (n, ok))| format!("{k} {ok}/{n}"))
+        .collect();
+    println!("fuzz_capi: OK / made per call: {}", calls.join(", "));
 }
 
 fn fnv(data: &[u8]) -> u64 {

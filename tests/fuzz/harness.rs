@@ -38,6 +38,8 @@ pub struct Tally {
     pub steps: u64,
     /// Final state hash of every simulation alive at the end, in slot order.
     pub final_hashes: Vec<u64>,
+    /// Per call: (made, returned SPUME_OK).
+    pub by_call: std::collections::BTreeMap<&'static str, (u64, u64)>,
 }
 
 impl Tally {
@@ -49,6 +51,11 @@ impl Tally {
         }
         self.created += o.created;
         self.steps += o.steps;
+        for (k, v) in &o.by_call {
+            let e = self.by_call.entry(k).or_default();
+            e.0 += v.0;
+            e.1 += v.1;
+        }
     }
 }
 
@@ -415,7 +422,8 @@ fn matrix(b: &mut Bytes) -> [f32; 16] {
     m[12] = b.frac() * 0.5 - 0.1;
     m[13] = b.frac() * 0.3;
     m[14] = b.frac() * 0.5 - 0.1;
-    for _ in 0..b.below(4) {
+    let breaks = if b.chance(3) { 1 + b.below(3) } else { 0 };
+    for _ in 0..breaks {
         match b.below(4) {
             0 => m[b.below(16)] = b.f32(),
             1 => m[b.below(3) * 5] *= 2.0,
@@ -424,6 +432,22 @@ fn matrix(b: &mut Bytes) -> [f32; 16] {
         }
     }
     m
+}
+
+/// A matrix and its layout (SPUME_MATRIX_LAYOUT_TRANSPOSED gets the transposed matrix, so
+/// that it stays the same transform), sometimes an unknown layout.
+fn laid_out(b: &mut Bytes) -> ([f32; 16], u32) {
+    let mut m = matrix(b);
+    let layout = b.enum_u32(2);
+    if layout == SPUME_MATRIX_LAYOUT_TRANSPOSED {
+        let t = m;
+        for r in 0..4 {
+            for c in 0..4 {
+                m[4 * r + c] = t[4 * c + r];
+            }
+        }
+    }
+    (m, layout)
 }
 
 fn status_ok(st: SpumeStatus, what: &str) {
@@ -593,7 +617,16 @@ struct Run {
 
 impl Run {
     /// Checks a status and, for a refused call on a live simulation, that nothing changed.
-    fn check(&mut self, what: &str, st: SpumeStatus, sim: *mut SpumeSim, before: Option<Snap>) {
+    fn check(
+        &mut self,
+        what: &'static str,
+        st: SpumeStatus,
+        sim: *mut SpumeSim,
+        before: Option<Snap>,
+    ) {
+        let e = self.tally.by_call.entry(what).or_default();
+        e.0 += 1;
+        e.1 += (st == SPUME_OK) as u64;
         if self.trace {
             eprintln!(
                 "{:4} {what} -> {st} ({:.1} ms)",
@@ -611,6 +644,9 @@ impl Run {
         }
         let msg = last_error(sim);
         assert!(!msg.is_empty(), "{what}: status {st} without a message");
+        if self.trace {
+            eprintln!("       {msg}");
+        }
         if let Some(b) = before {
             let after = snap(sim);
             assert_eq!(
@@ -621,7 +657,13 @@ impl Run {
     }
 
     /// A read-only call: it must change nothing whatever it returns.
-    fn check_read(&mut self, what: &str, st: SpumeStatus, sim: *mut SpumeSim, before: Snap) {
+    fn check_read(
+        &mut self,
+        what: &'static str,
+        st: SpumeStatus,
+        sim: *mut SpumeSim,
+        before: Snap,
+    ) {
         self.check(what, st, sim, Some(before));
         assert_eq!(before, snap(sim), "{what} (a read) changed the simulation");
     }
@@ -633,6 +675,15 @@ impl Run {
         } else {
             Some(k as usize % self.slots.len())
         }
+    }
+
+    /// Mostly a simulation that has objects of the kind an edit names.
+    fn pick_for(&self, b: &mut Bytes, f: fn(&Slot) -> &Vec<u32>) -> Option<usize> {
+        let i = self.pick(b);
+        if b.chance(4) || i.is_some_and(|i| !f(&self.slots[i]).is_empty()) {
+            return i;
+        }
+        self.slots.iter().position(|s| !f(s).is_empty()).or(i)
     }
 
     fn add_slot(&mut self, sim: *mut SpumeSim, host: bool, cap: Option<usize>) {
@@ -874,11 +925,11 @@ impl Run {
     }
 
     fn id(&self, b: &mut Bytes, known: &[u32]) -> u32 {
-        match b.below(8) {
+        match b.below(12) {
             0 => 0,
             1 => b.u32(),
             2 => known.iter().max().copied().unwrap_or(0).wrapping_add(1),
-            _ if !known.is_empty() => known[b.below(known.len())],
+            _ if !known.is_empty() => known[b.below(known.len().min(256))],
             _ => b.below(8) as u32,
         }
     }
@@ -896,6 +947,19 @@ impl Run {
             p[a] = lo[a] + b.frac() * (hi[a] - lo[a]);
         }
         p
+    }
+
+    /// Two points as a box: mostly sorted (lower corner first), sometimes as they came.
+    fn boxed(&self, b: &mut Bytes, i: Option<usize>) -> ([f32; 3], [f32; 3]) {
+        let (p, q) = (self.point(b, i), self.point(b, i));
+        if b.chance(4) {
+            (p, q)
+        } else {
+            (
+                [0, 1, 2].map(|a| p[a].min(q[a])),
+                [0, 1, 2].map(|a| p[a].max(q[a])),
+            )
+        }
     }
 
     fn step(&mut self, b: &mut Bytes) {
@@ -1018,10 +1082,17 @@ impl Run {
     }
 
     fn scene_edit(&mut self, b: &mut Bytes) {
-        let i = self.pick(b);
+        let op = b.below(16);
+        let i = match op {
+            5 | 6 => self.pick_for(b, |s| &s.solids),
+            9 => self.pick_for(b, |s| &s.emitters),
+            11 => self.pick_for(b, |s| &s.kills),
+            12..=14 => self.pick_for(b, |s| &s.fields),
+            _ => self.pick(b),
+        };
         let sim = self.sim_of(i);
         let before = self.before(i);
-        match b.below(16) {
+        match op {
             0 | 1 => {
                 let (lo, hi, v) = (self.point(b, i), self.point(b, i), [b.frac(), 0.0, b.f32()]);
                 let (lo, hi) = if b.chance(4) {
@@ -1044,7 +1115,7 @@ impl Run {
                 self.check("spume_sim_add_fluid_box", st, sim, before);
             }
             2 => {
-                let (lo, hi) = (self.point(b, i), self.point(b, i));
+                let (lo, hi) = self.boxed(b, i);
                 let mut id = 0u32;
                 // SAFETY: NULL or 3 floats each; id writable or NULL.
                 let st = unsafe {
@@ -1080,8 +1151,7 @@ impl Run {
             5 => {
                 let solids = self.known(i, |s| &s.solids);
                 let id = self.id(b, &solids);
-                let m = matrix(b);
-                let layout = b.enum_u32(2);
+                let (m, layout) = laid_out(b);
                 let mp = b.ptr(&m) as *const f32;
                 // SAFETY: NULL or 16 floats.
                 let st = if b.chance(2) {
@@ -1151,8 +1221,7 @@ impl Run {
                 let id = self.id(b, &em);
                 let st = match b.below(3) {
                     0 => {
-                        let m = matrix(b);
-                        let layout = b.enum_u32(2);
+                        let (m, layout) = laid_out(b);
                         // SAFETY: NULL or 16 floats.
                         unsafe {
                             spume_sim_set_emitter_transform(
@@ -1171,7 +1240,7 @@ impl Run {
                 self.check("emitter edit", st, sim, before);
             }
             10 => {
-                let (lo, hi) = (self.point(b, i), self.point(b, i));
+                let (lo, hi) = self.boxed(b, i);
                 let mut id = 0u32;
                 // SAFETY: NULL or 3 floats each.
                 let st = unsafe {
