@@ -325,13 +325,13 @@ fn mutated_scene(b: &mut Bytes) -> Vec<u8> {
     // Keep the budgets small so that a mutated rate or spawn rate cannot make a case slow.
     let mut text = text.replacen(
         "[sim]\n",
-        "[sim]\nmax_water_particles = 30000\nworker_count = 1\n",
+        "[sim]\nmax_water_particles = 10000\nworker_count = 1\n",
         1,
     );
     if let Some(i) = text.find("[foam]\n") {
-        text.insert_str(i + 7, "max_foam_particles = 20000\n");
+        text.insert_str(i + 7, "max_foam_particles = 5000\n");
     } else {
-        text.push_str("\n[foam]\nmax_foam_particles = 20000\n");
+        text.push_str("\n[foam]\nmax_foam_particles = 5000\n");
     }
     let mut lines: Vec<String> = text.lines().map(str::to_string).collect();
     let n = b.below(6);
@@ -742,8 +742,8 @@ impl Run {
         }
         d.cell_size = if b.chance(2) { 1.0 / 16.0 } else { 1.0 / 32.0 };
         d.worker_count = 1;
-        d.max_water_particles = 30_000;
-        d.max_foam_particles = 20_000;
+        d.max_water_particles = 5_000;
+        d.max_foam_particles = 5_000;
         d.max_pressure_iterations = 200;
         if b.chance(3) {
             d.compare_baseline = 1;
@@ -760,6 +760,27 @@ impl Run {
         }
         for _ in 0..b.below(4) {
             self.mutate_desc(b, &mut d);
+        }
+        // Grids up to 64 M cells are valid but take seconds a step: keep accepted grids tiny
+        // (refused sizes, too small or above the limit, stay as they are).
+        let cells: f64 = (0..3)
+            .map(|a| {
+                ((d.domain_max[a] as f64 - d.domain_min[a] as f64) / d.cell_size as f64).ceil()
+            })
+            .product();
+        if cells > 20_000.0 && cells <= (64u64 << 20) as f64 {
+            d.domain_min = [0.0; 3];
+            d.domain_max = [0.5, 0.25, 0.25];
+        }
+        if self.trace {
+            eprintln!(
+                "       desc: domain {:?}..{:?} cell {} workers {} substeps {} ppc {} pressure its {} \
+                 curvature its {} water {} foam {} spacing {} support {} baseline {} metrics {} source {}",
+                d.domain_min, d.domain_max, d.cell_size, d.worker_count, d.max_substeps,
+                d.particles_per_cell, d.max_pressure_iterations, d.curvature_iterations,
+                d.max_water_particles, d.max_foam_particles, d.projective_spacing,
+                d.angular_support, d.compare_baseline, d.metrics, d.water_source
+            );
         }
         let mut out: *mut SpumeSim = 0x1 as *mut SpumeSim;
         let desc_ptr = b.ptr(&d);
@@ -801,7 +822,11 @@ impl Run {
             7 => d.seed = b.raw_u64(),
             8 => d.max_water_particles = b.u32().min(if b.chance(2) { 100 } else { u32::MAX }),
             9 => d.max_foam_particles = b.u32().min(if b.chance(2) { 100 } else { u32::MAX }),
-            10 => d.max_substeps = b.u32(),
+            // Up to 1000 substeps is valid but slow (seconds a step under AddressSanitizer).
+            10 => {
+                let v = b.u32();
+                d.max_substeps = if (17..=1000).contains(&v) { 16 } else { v };
+            }
             11 => d.max_cfl = b.f32(),
             12 => d.max_dt = b.f32(),
             13 => d.flip_ratio = b.f32(),
@@ -1041,6 +1066,11 @@ impl Run {
                     c.projection[10] = -0.1;
                 }
             }
+        }
+        // Viewports up to 64 M pixels are valid but make big screen maps: keep accepted ones small.
+        let (vw, vh) = (c.viewport_width as u64, c.viewport_height as u64);
+        if (1..=65536).contains(&vw) && (1..=65536).contains(&vh) && vw * vh > 1 << 18 {
+            (c.viewport_width, c.viewport_height) = (64, 48);
         }
         let before = self.before(i);
         let cp = b.ptr(&c);
@@ -1414,7 +1444,9 @@ impl Run {
             }
             self.big_mesh = true;
         }
+        // Counts within the arrays, or above the limits (refused before any read).
         ni = ni.min(idx.len()).max(if ni > 1 << 30 { ni } else { 0 });
+        nv = nv.min(pos.len()).max(if nv > 1 << 28 { nv } else { 0 });
         let pp = if b.chance(16) {
             std::ptr::null()
         } else {
