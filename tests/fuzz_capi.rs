@@ -57,16 +57,22 @@ fn corpus_files(dirs: &[&str]) -> Vec<PathBuf> {
     files
 }
 
-/// Runs every input of `files`; a failing one is named.
-fn replay(files: &[PathBuf]) -> harness::Tally {
+/// Runs the inputs of `files` (until `budget` is spent, if given); a failing one is named.
+fn replay(files: &[PathBuf], budget: Option<f64>) -> (harness::Tally, usize) {
+    let t0 = Instant::now();
     let mut total = harness::Tally::default();
+    let mut n = 0;
     for f in files {
+        if budget.is_some_and(|b| t0.elapsed().as_secs_f64() > b) {
+            break;
+        }
+        n += 1;
         let data = std::fs::read(f).unwrap();
         let t = std::panic::catch_unwind(|| harness::run(&data))
             .unwrap_or_else(|_| panic!("{} fails (see the panic above)", f.display()));
         total.add(&t);
     }
-    total
+    (total, n)
 }
 
 /// The shrunk failures (`tests/fuzz/corpus/`), or SPUME_FUZZ_REPLAY=file alone (a libFuzzer
@@ -78,7 +84,7 @@ fn committed_failures_replay_clean() {
         None => corpus_files(&["tests/fuzz/corpus"]),
     };
     let t0 = Instant::now();
-    let t = replay(&files);
+    let (t, _) = replay(&files, None);
     println!(
         "replay: {} inputs, {} C calls ({} OK), {} simulations, {} steps in {:.1} s",
         files.len(),
@@ -110,11 +116,11 @@ fn c_api_survives_random_call_sequences() {
     let total = RefCell::new(harness::Tally::default());
     if seconds.is_some() {
         // Timed runs first replay the coverage-guided corpus (fuzz/corpus/capi: thousands of
-        // inputs, too many for the default run).
+        // inputs, too many for the default run), for at most a third of their time.
         let files = corpus_files(&["fuzz/corpus/capi"]);
-        let t = replay(&files);
+        let (t, n) = replay(&files, seconds.map(|s| s / 3.0));
         println!(
-            "fuzz_capi: replayed {} corpus inputs ({} C calls) in {:.0} s",
+            "fuzz_capi: replayed {n} of {} corpus inputs ({} C calls) in {:.0} s",
             files.len(),
             t.calls,
             t0.elapsed().as_secs_f64()
