@@ -360,3 +360,21 @@ fn the_pressure_preconditioner_is_a_sim_key() {
         spume::PressurePreconditioner::Multigrid
     );
 }
+
+#[cfg(unix)]
+#[test]
+fn endless_scene_and_mesh_files_are_refused() {
+    // read_to_string of /dev/zero never ends (it reads until memory runs out): capped reads.
+    let Err(e) = Scene::from_file("/dev/zero") else {
+        panic!("/dev/zero read as a scene")
+    };
+    assert!(e.to_string().contains("larger than 16 MiB"), "{e}");
+    let mesh = write(
+        "endless_mesh.toml",
+        &format!("{BASE}\n[[solid]]\ntype = \"mesh\"\npath = \"/dev/zero\"\n"),
+    );
+    let Err(e) = Scene::from_file(&mesh).and_then(|s| s.build(None).map(|_| ())) else {
+        panic!("/dev/zero read as a mesh")
+    };
+    assert!(e.to_string().contains("larger than 256 MiB"), "{e}");
+}
