@@ -255,10 +255,7 @@ fn bench_json_prints_one_object_per_configuration() {
     ]);
     assert_eq!(o.status.code(), Some(0), "{}", show(&o));
     let out = String::from_utf8(o.stdout).unwrap();
-    let runs: Vec<serde_json::Value> = out
-        .lines()
-        .map(|l| serde_json::from_str(l).unwrap_or_else(|e| panic!("{e}: {l}")))
-        .collect();
+    let runs = json_lines(&out);
     // workers x preconditioner, in that order.
     assert_eq!(runs.len(), 4, "{out}");
     let want = [(1, "multigrid"), (1, "mic0"), (2, "multigrid"), (2, "mic0")];
@@ -323,12 +320,16 @@ fn bench_preset_only_times_the_preset_alone_at_its_own_size() {
     ]);
     assert_eq!(o.status.code(), Some(0), "{}", show(&o));
     let out = String::from_utf8(o.stdout).unwrap();
-    let runs: Vec<serde_json::Value> = out
-        .lines()
-        .map(|l| serde_json::from_str(l).unwrap_or_else(|e| panic!("{e}: {l}")))
-        .collect();
+    let runs = json_lines(&out);
     assert_eq!(runs.len(), 1, "{out}");
     assert_eq!(runs[0]["preset"], "realtime", "{out}");
     assert_eq!(runs[0]["size"], "tiny", "{out}");
     assert!(usage_error(&["bench", "--host-water", "--preset-only"]).contains("--preset-only"));
+}
+
+/// One JSON value per line of `out` (`bench --json`).
+fn json_lines(out: &str) -> Vec<serde_json::Value> {
+    out.lines()
+        .map(|l| serde_json::from_str(l).unwrap_or_else(|e| panic!("{e}: {l}")))
+        .collect()
 }

@@ -279,6 +279,17 @@ pub unsafe extern "C" fn spume_sim_desc_init(
     guard(|| init_versioned(desc, abi_version, desc_size, "desc"))
 }
 
+/// Sets a non-NULL out pointer to NULL first, so that it is NULL on every failure.
+///
+/// # Safety
+/// `out` is NULL or valid for a write.
+unsafe fn clear_out(out: *mut *mut SpumeSim) {
+    if !out.is_null() {
+        // SAFETY: non-null, valid for a write by the contract above.
+        unsafe { *out = std::ptr::null_mut() };
+    }
+}
+
 /// Creates a simulation. *out_sim is set on success and NULL on failure (the message is in
 /// spume_last_error(NULL, ...)).
 #[no_mangle]
@@ -286,10 +297,8 @@ pub unsafe extern "C" fn spume_sim_create(
     desc: *const SpumeSimDesc,
     out_sim: *mut *mut SpumeSim,
 ) -> SpumeStatus {
-    if !out_sim.is_null() {
-        // SAFETY: non-null out pointer given by the caller.
-        unsafe { *out_sim = std::ptr::null_mut() };
-    }
+    // SAFETY: out_sim is the caller's out pointer (NULL is checked).
+    unsafe { clear_out(out_sim) };
     guard(|| {
         let out = req_mut(out_sim, "out_sim")?;
         let c = read_versioned(desc, "desc")?;
@@ -343,10 +352,8 @@ pub unsafe extern "C" fn spume_sim_create_from_scene_file(
     size: *const c_char,
     out_sim: *mut *mut SpumeSim,
 ) -> SpumeStatus {
-    if !out_sim.is_null() {
-        // SAFETY: non-null out pointer given by the caller.
-        unsafe { *out_sim = std::ptr::null_mut() };
-    }
+    // SAFETY: out_sim is the caller's out pointer (NULL is checked).
+    unsafe { clear_out(out_sim) };
     guard(|| {
         let out = req_mut(out_sim, "out_sim")?;
         let path = c_str_arg(path, "path")?;
@@ -384,10 +391,8 @@ pub unsafe extern "C" fn spume_sim_load(
     path: *const c_char,
     out_sim: *mut *mut SpumeSim,
 ) -> SpumeStatus {
-    if !out_sim.is_null() {
-        // SAFETY: non-null out pointer given by the caller.
-        unsafe { *out_sim = std::ptr::null_mut() };
-    }
+    // SAFETY: out_sim is the caller's out pointer (NULL is checked).
+    unsafe { clear_out(out_sim) };
     guard(|| {
         let out = req_mut(out_sim, "out_sim")?;
         let path = c_str_arg(path, "path")?;
