@@ -100,7 +100,9 @@ impl NeighborGrid {
     /// window of `reach` cells either side (cut into z layers over the workers; booleans, so the
     /// result is the same for any worker count).
     fn mark(&self, exec: &Exec, m: &mut [bool], pts: &[Vec3], radius: f32) {
-        let reach = (radius * self.inv_h).ceil().max(1.0) as usize;
+        // A window wider than the grid covers all of it (and keeps i + reach from overflowing).
+        let widest = self.n.iter().copied().max().unwrap_or(1);
+        let reach = ((radius * self.inv_h).ceil().max(1.0) as usize).min(widest);
         let mut seed = vec![false; m.len()];
         for p in pts {
             seed[self.cell_of(p)] = true;
@@ -184,7 +186,8 @@ impl NeighborGrid {
     /// visits the 27 surrounding cells), in a fixed order. Distances are the caller's to test.
     #[inline]
     pub fn for_each_candidate(&self, p: &Vec3, radius: f32, mut f: impl FnMut(u32)) {
-        let reach = (radius * self.inv_h).ceil().max(1.0) as usize;
+        let widest = self.n.iter().copied().max().unwrap_or(1);
+        let reach = ((radius * self.inv_h).ceil().max(1.0) as usize).min(widest);
         let [i, j, k] = self.coords(p);
         for kk in k.saturating_sub(reach)..(k + reach + 1).min(self.n[2]) {
             for jj in j.saturating_sub(reach)..(j + reach + 1).min(self.n[1]) {
@@ -245,6 +248,27 @@ mod tests {
                 }
             }
             assert_eq!(m, brute, "radius {r}");
+        }
+    }
+
+    /// A radius wider than the grid (a host's water far outside a tiny grid, found by the fuzzer)
+    /// marks every cell and visits every point, with no overflow in the window's bounds.
+    #[test]
+    fn a_radius_beyond_the_grid_covers_all_of_it() {
+        let pts = [Vec3::new(0.1, 0.1, 0.1), Vec3::new(0.9, 0.4, 0.9)];
+        let g = NeighborGrid::build(
+            &Exec::new(1).unwrap(),
+            &pts,
+            0.25,
+            Vec3::zeros(),
+            Vec3::new(1.0, 0.5, 1.0),
+        );
+        for r in [10.0f32, 1e30, f32::INFINITY] {
+            let m = g.cells_near(&Exec::new(2).unwrap(), &pts[..1], r);
+            assert!(m.iter().all(|&b| b), "radius {r}");
+            let mut seen = 0;
+            g.for_each_candidate(&pts[0], r, |_| seen += 1);
+            assert_eq!(seen, 2, "radius {r}");
         }
     }
 

@@ -348,3 +348,25 @@ fn skipping_deep_particles_leaves_the_maps_unchanged() {
     }
     assert!(skipped_any > 0, "no particle was ever deep enough to skip");
 }
+
+/// `max_foam_particles` is a hard budget, and a step costs no more than it when the Weber number
+/// asks for far more: with a spawn rate of 1e30 a step wants ~1e30 births (before the fix, a loop
+/// of u64::MAX iterations and a vector of them). The foam stays at the budget, the rest is counted
+/// as refused.
+#[test]
+fn the_foam_budget_holds_against_any_spawn_rate() {
+    let mut d = desc(2, 1.0 / 16.0);
+    d.foam.spawn_rate = 1e30;
+    d.foam.max_foam_particles = 300;
+    let mut sim = common::dam_break(d);
+    let (mut refused, mut full) = (0u64, false);
+    for _ in 0..40 {
+        let st = sim.step(1.0 / 120.0).unwrap().foam;
+        assert!(st.count <= 300, "{} foam over a budget of 300", st.count);
+        assert_eq!(sim.foam().x.len(), st.count as usize);
+        refused += st.refused as u64;
+        full |= st.count == 300;
+    }
+    assert!(full, "the budget was never reached");
+    assert!(refused > 1_000_000, "only {refused} births refused");
+}

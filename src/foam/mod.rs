@@ -449,12 +449,10 @@ impl FoamStage {
             st.triangles = tris.len() as u32;
             tm.candidates_ms = ms(t0);
             let t0 = Instant::now();
-            let born = spawn::spawn(frame, cam, &m, &tris, p, seed, self.steps, dt);
+            let room = (p.max_foam_particles as usize).saturating_sub(self.set.len());
+            let (born, over) = spawn::spawn(frame, cam, &m, &tris, p, seed, self.steps, dt, room);
+            st.refused = u32::try_from(over).unwrap_or(u32::MAX);
             for b in born {
-                if self.set.len() >= p.max_foam_particles as usize {
-                    st.refused += 1;
-                    continue;
-                }
                 let id = self.push(b.x, b.v, b.label, p.lifetime);
                 if p.compare_baseline {
                     self.push_baseline(b.x, b.v, b.label, p.lifetime, id);

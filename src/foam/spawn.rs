@@ -4,7 +4,8 @@
 //! `spawn_rate` dt over one particle's volume) and dt: foam per water particle, so the foam / water
 //! ratio does not depend on the grid resolution (Table 2 counts foam against water). Positions
 //! uniform in the triangle, jittered along the view ray by at most the water particle radius.
-//! Counter-based random numbers.
+//! Counter-based random numbers. At most `room` births a step (the foam budget left): the rest are
+//! counted, not made.
 
 use super::{SURFACE, WAVE};
 use crate::desc::FoamParams;
@@ -44,7 +45,8 @@ pub fn spawn(
     seed: u64,
     step: u64,
     dt: f32,
-) -> Vec<Birth> {
+    room: usize,
+) -> (Vec<Birth>, u64) {
     let h = m.spacing;
     let l = frame.cell_size;
     let r = frame.particle_radius;
@@ -52,6 +54,7 @@ pub fn spawn(
     let fwd = cam.forward_world();
     let per_volume = 1.0 / frame.particle_volume();
     let mut out = Vec::new();
+    let mut over = 0u64;
     for (ti, t) in tris.iter().enumerate() {
         let w =
             t.v.map(|q| cam.unproject(&Vec3::new(q[0] * h, q[1] * h, q[2])));
@@ -66,8 +69,12 @@ pub fn spawn(
             potential(we, p.weber_min, p.weber_max) * area * p.spawn_rate * per_volume * dt;
         let whole = expect.floor();
         let h0 = hash4(seed, STREAM, step, ti as u64);
-        let n = whole as u64 + u64::from(unit(h0) < expect - whole);
+        let n = (whole as u64).saturating_add(u64::from(unit(h0) < expect - whole));
         for s in 0..n {
+            if out.len() >= room {
+                over = over.saturating_add(n - s);
+                break;
+            }
             let hs = hash4(seed, STREAM + 1, step, ((ti as u64) << 20) | s);
             let [r1, r2, r3] = unit3(hs);
             let a = r1.sqrt();
@@ -88,5 +95,5 @@ pub fn spawn(
             });
         }
     }
-    out
+    (out, over)
 }

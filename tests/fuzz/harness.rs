@@ -772,6 +772,10 @@ impl Run {
             d.domain_min = [0.0; 3];
             d.domain_max = [0.5, 0.25, 0.25];
         }
+        // Budgets up to u32::MAX are valid, and with a hostile spawn or emitter rate a sim fills
+        // them: at ~100 B a particle that is hundreds of GB asked for. Keep accepted budgets small.
+        d.max_water_particles = d.max_water_particles.min(100_000);
+        d.max_foam_particles = d.max_foam_particles.min(100_000);
         if self.trace {
             eprintln!(
                 "       desc: domain {:?}..{:?} cell {} workers {} substeps {} ppc {} pressure its {} \
