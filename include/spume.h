@@ -1362,9 +1362,10 @@ SpumeStatus spume_sim_get_stats(const struct SpumeSim *sim, struct SpumeStats *o
 /**
  * A hash of everything the simulation is: every water and foam particle attribute, the grid
  * velocity, the screen maps, the solids, emitters, kill regions, force fields, camera and gravity,
- * time and step count (not the timings of SpumeStats). A refused call (any status but SPUME_OK)
- * leaves it unchanged; the same calls give the same hash on every run and for any worker_count.
- * For tests and determinism checks: it may change between library versions.
+ * time and step count (not the timings of SpumeStats, nor the buffers' generation). A refused
+ * call (any status but SPUME_OK) leaves it unchanged; the same calls give the same hash on every
+ * run and for any worker_count, and a checkpoint loaded (spume_sim_load) has the hash of the
+ * simulation saved. For tests and determinism checks: it may change between library versions.
  */
 SpumeStatus spume_sim_state_hash(const struct SpumeSim *sim, uint64_t *out_hash);
 

@@ -126,6 +126,43 @@ fn a_loaded_simulation_steps_on_bit_identically() {
     );
 }
 
+/// Saved between a step and the next with water added in between (the last step's surface flags
+/// then count fewer particles than there are): found by the fuzzer, refused as corrupt before.
+#[test]
+fn a_checkpoint_saved_after_adding_water_loads_and_steps_on() {
+    let mut sim = busy();
+    sim.step(1.0 / 60.0).unwrap();
+    sim.add_fluid_box([0.6, 0.3, 0.1], [0.8, 0.4, 0.3], [0.0; 3])
+        .unwrap();
+    let mut resumed = Simulation::load_from_reader(&mut &bytes_of(&sim)[..]).unwrap();
+    assert_eq!(resumed.state_hash(), sim.state_hash());
+    for _ in 0..5 {
+        sim.step(1.0 / 60.0).unwrap();
+        resumed.step(1.0 / 60.0).unwrap();
+    }
+    assert_eq!(resumed.state_hash(), sim.state_hash());
+}
+
+/// Host water under an APIC description keeps no APIC vectors: its checkpoint was refused as
+/// corrupt (found by the fuzzer).
+#[test]
+fn a_host_water_checkpoint_under_apic_loads() {
+    let mut own = busy();
+    let mut host = Simulation::new(SimDesc {
+        water_source: WaterSource::Host,
+        transfer: spume::Transfer::Apic,
+        ..own.desc().clone()
+    })
+    .unwrap();
+    for _ in 0..3 {
+        own.step(1.0 / 60.0).unwrap();
+        feed(&own, &mut host, false);
+        host.step(1.0 / 60.0).unwrap();
+    }
+    let back = Simulation::load_from_reader(&mut &bytes_of(&host)[..]).unwrap();
+    assert_eq!(back.state_hash(), host.state_hash());
+}
+
 #[test]
 fn files_are_written_whole_and_read_back() {
     let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("checkpoint");
@@ -193,6 +230,30 @@ fn broken_checkpoints_are_refused_with_what_is_wrong() {
     for cut in (0..good.len()).step_by(good.len() / 97 + 1) {
         let _ = load_err(&good[..cut]);
     }
+}
+
+/// Endless input is refused without being read to its end (before, both ran out of memory):
+/// `/dev/zero` given as the path, and a whole checkpoint followed by endless bytes.
+#[test]
+fn endless_input_is_refused_after_what_the_header_announces() {
+    let e = Simulation::load("/dev/zero").err().unwrap();
+    assert_eq!(e.kind, ErrorKind::InvalidArgument);
+    assert!(
+        e.message.contains("not a spume checkpoint"),
+        "{}",
+        e.message
+    );
+    let mut sim = busy();
+    sim.step(1.0 / 60.0).unwrap();
+    let good = bytes_of(&sim);
+    let mut endless = std::io::Read::chain(&good[..], std::io::repeat(7));
+    let e = Simulation::load_from_reader(&mut endless).err().unwrap();
+    assert_eq!(e.kind, ErrorKind::InvalidArgument);
+    assert!(
+        e.message.contains("at least 1048576 trailing bytes"),
+        "{}",
+        e.message
+    );
 }
 
 /// Hands `own`'s water to `host` (ids always; forces every other frame).

@@ -266,9 +266,10 @@ pub unsafe extern "C" fn spume_sim_get_stats(
 
 /// A hash of everything the simulation is: every water and foam particle attribute, the grid
 /// velocity, the screen maps, the solids, emitters, kill regions, force fields, camera and gravity,
-/// time and step count (not the timings of SpumeStats). A refused call (any status but SPUME_OK)
-/// leaves it unchanged; the same calls give the same hash on every run and for any worker_count.
-/// For tests and determinism checks: it may change between library versions.
+/// time and step count (not the timings of SpumeStats, nor the buffers' generation). A refused
+/// call (any status but SPUME_OK) leaves it unchanged; the same calls give the same hash on every
+/// run and for any worker_count, and a checkpoint loaded (spume_sim_load) has the hash of the
+/// simulation saved. For tests and determinism checks: it may change between library versions.
 #[no_mangle]
 pub unsafe extern "C" fn spume_sim_state_hash(
     sim: *const SpumeSim,
@@ -276,7 +277,7 @@ pub unsafe extern "C" fn spume_sim_state_hash(
 ) -> SpumeStatus {
     let r = with_sim(sim, |s| {
         let o = req_mut(out_hash, "out_hash")?;
-        *o = s.sim.state_hash() ^ s.generation.wrapping_mul(0x9e37_79b9_7f4a_7c15);
+        *o = s.sim.state_hash();
         Ok(())
     });
     finish(sim, r)

@@ -378,9 +378,14 @@ impl Simulation {
     /// stream is an `InvalidArgument` error naming what is wrong (a read failure: `Io`); nothing
     /// is half-loaded.
     pub fn load_from_reader(r: &mut impl Read) -> Result<Simulation> {
-        let mut buf = Vec::new();
-        r.read_to_end(&mut buf)
-            .map_err(|e| io_err("could not read the checkpoint".into(), e))?;
+        // The header first, then only the data it announces, as it arrives: an endless stream
+        // (`/dev/zero`, a pipe) is refused without being read to its end.
+        let read_err = |e| io_err("could not read the checkpoint".into(), e);
+        let mut buf = Vec::with_capacity(HEADER);
+        r.by_ref()
+            .take(HEADER as u64)
+            .read_to_end(&mut buf)
+            .map_err(read_err)?;
         let n = buf.len().min(8);
         if buf.len() < HEADER && n > 0 && buf[..n] == MAGIC[..n] {
             return Err(Error::invalid(format!(
@@ -406,19 +411,32 @@ impl Simulation {
         }
         let len = u64::from_le_bytes(buf[12..20].try_into().unwrap());
         let sum = u64::from_le_bytes(buf[20..28].try_into().unwrap());
-        let payload = &buf[HEADER..];
+        let mut payload = Vec::new();
+        r.by_ref()
+            .take(len)
+            .read_to_end(&mut payload)
+            .map_err(read_err)?;
         if (payload.len() as u64) < len {
             return Err(Error::invalid(format!(
                 "checkpoint is truncated: the header says {len} bytes of data, there are {}",
                 payload.len()
             )));
         }
-        if payload.len() as u64 > len {
+        // Trailing bytes, counted up to 1 MiB.
+        let mut extra = Vec::new();
+        r.take(1 << 20).read_to_end(&mut extra).map_err(read_err)?;
+        if !extra.is_empty() {
             return Err(Error::invalid(format!(
-                "checkpoint has {} trailing bytes after its {len} bytes of data",
-                payload.len() as u64 - len
+                "checkpoint has {}{} trailing bytes after its {len} bytes of data",
+                if extra.len() == 1 << 20 {
+                    "at least "
+                } else {
+                    ""
+                },
+                extra.len()
             )));
         }
+        let payload = &payload[..];
         if checksum(payload) != sum {
             return Err(Error::invalid(
                 "checkpoint is corrupt: its checksum does not match its data",

@@ -170,20 +170,26 @@ impl Flip {
             .map(|_| Ok([d.vec3("APIC")?, d.vec3("APIC")?, d.vec3("APIC")?]))
             .collect::<Result<_>>()?;
         let n = p.x.len();
-        let apic_len = if self.apic { n } else { 0 };
-        if [
+        // Host water keeps no APIC vectors (the host's particles carry none).
+        let apic_len = if self.apic && self.host.is_none() {
+            n
+        } else {
+            0
+        };
+        let lens = [
             p.v.len(),
             p.v_prev.len(),
             p.force.len(),
             p.accel.len(),
             p.id.len(),
             p.aux.len(),
-        ]
-        .iter()
-        .any(|&l| l != n)
-            || p.affine.len() != apic_len
-        {
-            return Err(corrupt("the water particle arrays differ in length"));
+        ];
+        if lens.iter().any(|&l| l != n) || p.affine.len() != apic_len {
+            return Err(corrupt(&format!(
+                "the water particle arrays differ in length ({n} positions; velocities, previous \
+                 velocities, forces, accelerations, ids, angular momenta {lens:?}; {} APIC of {apic_len})",
+                p.affine.len()
+            )));
         }
         let ns = d.len(5, "solids")?;
         self.solids.clear();
@@ -284,10 +290,9 @@ impl Flip {
             }
             self.grid.c[a] = c;
         }
+        // Any length: flags of the last step stay as they were when particles were added since
+        // (they are used only while their count matches the particles').
         self.near_surface = d.bools("surface flags")?;
-        if !self.near_surface.is_empty() && self.near_surface.len() != n {
-            return Err(corrupt("surface flags do not match the particles"));
-        }
         self.grid_valid = d.bool("grid flag")?;
         self.pressure.pressure = d.f32s("pressure")?;
         self.geometry = if d.bool("geometry flag")? {

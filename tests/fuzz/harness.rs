@@ -202,6 +202,18 @@ impl<'a> Bytes<'a> {
     }
 }
 
+/// A checkpoint's header (magic, version, length, checksum) and its description's bytes
+/// (`src/sim/checkpoint.rs`).
+const CKP_HEADER: usize = 28;
+const CKP_DESC: usize = 175;
+
+/// FNV-1a 64, the checkpoint's checksum.
+fn fnv1a(bytes: &[u8]) -> u64 {
+    bytes.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, &b| {
+        (h ^ b as u64).wrapping_mul(0x0000_0100_0000_01b3)
+    })
+}
+
 /// A simulation the run holds, with what it knows of it.
 struct Slot {
     sim: *mut SpumeSim,
@@ -311,7 +323,13 @@ const LINES: [&str; 23] = [
 ];
 
 fn scene_dir() -> std::path::PathBuf {
-    let d = std::env::temp_dir().join(format!("spume-fuzz-{}", std::process::id()));
+    // One per thread: the tests of a binary run side by side, and a checkpoint one writes must
+    // not be the one another loads.
+    let thread: String = format!("{:?}", std::thread::current().id())
+        .chars()
+        .filter(char::is_ascii_digit)
+        .collect();
+    let d = std::env::temp_dir().join(format!("spume-fuzz-{}-{thread}", std::process::id()));
     if !d.join("u_corridor.obj").exists() {
         std::fs::create_dir_all(&d).expect("temp dir");
         std::fs::write(d.join("u_corridor.obj"), OBJ).expect("obj");
@@ -1755,6 +1773,157 @@ impl Run {
         }
     }
 
+    /// `spume_sim_save`, then `spume_sim_load` of the file as written (it must be the saved state)
+    /// or broken: cut, a byte changed, bytes appended, or a payload byte or float changed with
+    /// the checksum made right again (that reaches the decoder); or of paths that are not
+    /// checkpoints. Changes stay past the description (`CKP_DESC`): a changed grid size is
+    /// refused by the decoder, but only after the grid is made, up to 64 M cells.
+    fn checkpoint(&mut self, b: &mut Bytes) {
+        let dir = self.scene_dir.get_or_insert_with(scene_dir).clone();
+        let path = dir.join("state.spumeckp");
+        let _ = std::fs::remove_file(&path);
+        let i = self.pick(b);
+        let sim = self.sim_of(i);
+        let save_to = match b.below(16) {
+            0 => None,
+            1 => Some(dir.join("no/such/dir/state")),
+            2 => Some(dir.clone()),
+            _ => Some(path.clone()),
+        };
+        let c = save_to
+            .as_ref()
+            .map(|p| CString::new(p.to_str().unwrap()).unwrap());
+        let before = self.before(i);
+        // SAFETY: a live handle or NULL; a NUL-terminated path or NULL.
+        let st =
+            unsafe { spume_sim_save(sim, c.as_ref().map_or(std::ptr::null(), |c| c.as_ptr())) };
+        match before {
+            Some(s) => self.check_read("spume_sim_save", st, sim, s),
+            None => self.check("spume_sim_save", st, sim, None),
+        }
+        let saved = st == SPUME_OK && save_to.as_ref() == Some(&path);
+        if i.is_none() || save_to.as_ref() != Some(&path) {
+            assert_ne!(
+                st, SPUME_OK,
+                "spume_sim_save succeeded without a sim or a path"
+            );
+        }
+        if let Some(p) = &save_to {
+            let mut tmp = p.clone().into_os_string();
+            tmp.push(".tmp");
+            assert!(
+                !std::path::Path::new(&tmp).exists(),
+                "spume_sim_save left {tmp:?}"
+            );
+        }
+        let intact = saved && b.chance(2);
+        if saved && !intact {
+            let mut f = std::fs::read(&path).expect("read the checkpoint");
+            let at =
+                |b: &mut Bytes, lo: usize, n: usize| lo + b.raw_u32() as usize % (n - lo).max(1);
+            match b.below(6) {
+                0 => {
+                    let k = at(b, 0, f.len());
+                    f.truncate(k);
+                }
+                1 => {
+                    let k = at(b, 0, f.len());
+                    f[k] ^= b.byte() | 1;
+                }
+                2 => f.extend((0..1 + b.below(16)).map(|_| b.byte())),
+                _ => {
+                    let lo = CKP_HEADER + CKP_DESC;
+                    if f.len() >= lo + 4 {
+                        let k = at(b, lo, f.len() - 3);
+                        if b.chance(2) {
+                            f[k] ^= b.byte() | 1;
+                        } else {
+                            f[k..k + 4].copy_from_slice(&b.f32().to_le_bytes());
+                        }
+                        let sum = fnv1a(&f[CKP_HEADER..]);
+                        f[20..28].copy_from_slice(&sum.to_le_bytes());
+                    }
+                }
+            }
+            std::fs::write(&path, &f).expect("write the checkpoint");
+        }
+        let which = b.below(16);
+        let ours = which >= 5;
+        let load_from = match which {
+            0 => None,
+            1 => Some(CString::new("/dev/zero").unwrap()),
+            2 => Some(CString::new(dir.join("missing.spumeckp").to_str().unwrap()).unwrap()),
+            3 => Some(CString::new(dir.to_str().unwrap()).unwrap()),
+            4 => Some(CString::new(dir.join("u_corridor.obj").to_str().unwrap()).unwrap()),
+            _ => Some(CString::new(path.to_str().unwrap()).unwrap()),
+        };
+        let null_out = b.chance(32);
+        let mut out: *mut SpumeSim = 0x1 as *mut SpumeSim;
+        // SAFETY: a NUL-terminated path or NULL; out is writable or NULL.
+        let st = unsafe {
+            spume_sim_load(
+                load_from.as_ref().map_or(std::ptr::null(), |c| c.as_ptr()),
+                if null_out {
+                    std::ptr::null_mut()
+                } else {
+                    &mut out
+                },
+            )
+        };
+        self.check("spume_sim_load", st, std::ptr::null_mut(), None);
+        if null_out || !(ours && saved) {
+            assert_ne!(
+                st, SPUME_OK,
+                "spume_sim_load loaded what was not a checkpoint"
+            );
+        }
+        if intact && ours && !null_out {
+            assert_eq!(st, SPUME_OK, "a checkpoint as written was refused");
+        }
+        if null_out {
+            return;
+        }
+        if st != SPUME_OK {
+            assert!(out.is_null(), "failed load left *out_sim set");
+            return;
+        }
+        assert!(!out.is_null() && out as usize != 1);
+        let from = &self.slots[i.expect("saved from a slot")];
+        let (host, cap) = (from.host, from.cap);
+        if intact {
+            assert_eq!(
+                snap(out).hash,
+                snap(from.sim).hash,
+                "the loaded state is not the saved one"
+            );
+        }
+        let copy = intact.then(|| {
+            (
+                from.guard,
+                from.solids.clone(),
+                from.emitters.clone(),
+                from.fields.clone(),
+                from.kills.clone(),
+            )
+        });
+        if self.slots.len() >= 3 {
+            // SAFETY: a live handle, destroyed once.
+            unsafe { spume_sim_destroy(out) };
+            return;
+        }
+        self.add_slot(out, host, cap);
+        let s = self.slots.last_mut().unwrap();
+        match copy {
+            Some((guard, solids, emitters, fields, kills)) => {
+                s.guard = guard;
+                (s.solids, s.emitters, s.fields, s.kills) = (solids, emitters, fields, kills);
+            }
+            // A changed file may hold any numbers: no finiteness is asked of it.
+            None => s.guard = false,
+        }
+        check_buffers(self.slots.last().unwrap());
+    }
+
     fn handle_free(&mut self, b: &mut Bytes) {
         match b.below(4) {
             0 => {
@@ -1854,7 +2023,8 @@ pub fn run(data: &[u8]) -> Tally {
             13..=20 => r.scene_edit(&mut b),
             21 | 22 => r.host_water(&mut b),
             23..=29 => r.read(&mut b),
-            _ => r.handle_free(&mut b),
+            30 => r.handle_free(&mut b),
+            _ => r.checkpoint(&mut b),
         }
         if let Some(i) = r.pick(&mut b) {
             check_buffers(&r.slots[i]);
