@@ -302,7 +302,8 @@ typedef struct SpumeSimDesc {
    */
   uint32_t curvature_iterations;
   /**
-   * Foam born per m^2 of candidate surface per second at full Weber potential. Default 20000.
+   * Foam births at full Weber potential (m/s): births = potential x area x spawn_rate x dt /
+   * (one water particle's volume), a surface layer's particles each second. Default 1.
    */
   float spawn_rate;
   /**
@@ -322,7 +323,7 @@ typedef struct SpumeSimDesc {
    */
   float momentum_gain;
   /**
-   * Most foam particles per screen map node (0 = no limit). Default 16.
+   * Most foam particles per screen map node (0 = no limit). Default 0.
    */
   uint32_t max_screen_density;
   /**
@@ -371,6 +372,12 @@ typedef struct SpumeSimDesc {
    * first layout: a struct_size that ends before it gets the default.
    */
   uint32_t pressure_preconditioner;
+  /**
+   * The length l of the Weber number (m); 0 = the cell size (default). Set one to keep the
+   * foam amount across resolutions. Appended after pressure_preconditioner: a struct_size
+   * that ends before it gets the default.
+   */
+  float weber_length;
 } SpumeSimDesc;
 
 /**

@@ -111,11 +111,15 @@ pub struct FoamParams {
     /// Defaults 20 and 2000.
     pub weber_min: f32,
     pub weber_max: f32,
+    /// The length l of the Weber number We = rho |u|^2 l / sigma (m); 0 = the cell size (then a
+    /// finer grid gives less foam per water particle). A fixed length keeps one foam amount at
+    /// every resolution of a scene. Default 0.
+    pub weber_length: f32,
     /// Lifespan of a new foam particle (s). Default 3.
     pub lifetime: f32,
     /// Lifespan regained per second per m/s of the particle's speed (s/m). Default 0.5.
     pub momentum_gain: f32,
-    /// Most foam particles per screen map node; the excess is removed. 0 = no limit. Default 16.
+    /// Most foam particles per screen map node; the excess is removed. 0 = no limit. Default 0.
     pub max_screen_density: u32,
     /// Air drag on spray (1/s). Default 0.5.
     pub spray_drag: f32,
@@ -153,6 +157,7 @@ impl Default for FoamParams {
             spawn_rate: 1.0,
             weber_min: 20.0,
             weber_max: 2000.0,
+            weber_length: 0.0,
             lifetime: 3.0,
             momentum_gain: 0.5,
             max_screen_density: 0,
@@ -183,6 +188,7 @@ impl FoamParams {
         nonneg("beta (Eq. 10)", self.beta)?;
         nonneg("gamma (Eq. 6)", self.gamma)?;
         nonneg("spawn_rate", self.spawn_rate)?;
+        nonneg("weber_length", self.weber_length)?;
         nonneg("momentum_gain", self.momentum_gain)?;
         nonneg("spray_drag", self.spray_drag)?;
         nonneg("bubble_buoyancy", self.bubble_buoyancy)?;

@@ -207,7 +207,7 @@ fn broken_checkpoints_are_refused_with_what_is_wrong() {
         (
             {
                 let mut b = good.clone();
-                b[8] = 2;
+                b[8] = 3;
                 b
             },
             "newer",
@@ -230,6 +230,26 @@ fn broken_checkpoints_are_refused_with_what_is_wrong() {
     for cut in (0..good.len()).step_by(good.len() / 97 + 1) {
         let _ = load_err(&good[..cut]);
     }
+}
+
+/// A format-1 file (before `weber_length`, the description's last field) still loads, with the
+/// length 0 (the cell size) it meant then.
+#[test]
+fn a_format_1_checkpoint_loads() {
+    let mut sim = busy();
+    sim.step(1.0 / 60.0).unwrap();
+    let v2 = bytes_of(&sim);
+    // Header 28 bytes; the description is 179 bytes in format 2, weber_length its last 4.
+    let mut payload = v2[28..].to_vec();
+    payload.drain(175..179);
+    let mut v1 = b"SPUMECKP".to_vec();
+    v1.extend_from_slice(&1u32.to_le_bytes());
+    v1.extend_from_slice(&(payload.len() as u64).to_le_bytes());
+    v1.extend_from_slice(&spume::io::bin::checksum(&payload).to_le_bytes());
+    v1.extend_from_slice(&payload);
+    let back = Simulation::load_from_reader(&mut &v1[..]).unwrap();
+    assert_eq!(back.state_hash(), sim.state_hash());
+    assert_eq!(back.desc().foam.weber_length, 0.0);
 }
 
 /// Endless input is refused without being read to its end (before, both ran out of memory):

@@ -370,3 +370,30 @@ fn the_foam_budget_holds_against_any_spawn_rate() {
     assert!(full, "the budget was never reached");
     assert!(refused > 1_000_000, "only {refused} births refused");
 }
+
+/// `weber_length`: 0 means the cell size (bit for bit the same foam as that length given), and a
+/// longer length raises the Weber number, so more foam is born from the same water.
+#[test]
+fn the_weber_length_sets_the_weber_number() {
+    let run = |l: f32| {
+        let mut d = desc(2, DX);
+        d.foam.weber_length = l;
+        let mut sim = common::dam_break(d);
+        let mut spawned = 0u64;
+        for _ in 0..60 {
+            spawned += sim.step(1.0 / 120.0).unwrap().foam.spawned as u64;
+        }
+        (spawned, sim.state_hash())
+    };
+    let (cell, h_cell) = run(0.0);
+    let (same, h_same) = run(DX);
+    let (longer, _) = run(4.0 * DX);
+    assert_eq!((cell, h_cell), (same, h_same), "0 is not the cell size");
+    assert!(cell > 100, "only {cell} foam born");
+    // Between Ihmsen's clamps the potential is linear in We, so 4 l gives up to 4x; where the
+    // dam break's front is fast it is clamped at weber_max already (1.47x measured): ask 1.2x.
+    assert!(
+        longer as f64 > 1.2 * cell as f64,
+        "{longer} foam with 4 cells' length vs {cell} with one"
+    );
+}

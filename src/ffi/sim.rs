@@ -75,7 +75,8 @@ pub struct SpumeSimDesc {
     pub log_user_data: *mut c_void,
     /// Curvature flow iterations on the depth map (Eq. 9). Default 16.
     pub curvature_iterations: u32,
-    /// Foam born per m^2 of candidate surface per second at full Weber potential. Default 20000.
+    /// Foam births at full Weber potential (m/s): births = potential x area x spawn_rate x dt /
+    /// (one water particle's volume), a surface layer's particles each second. Default 1.
     pub spawn_rate: f32,
     /// Weber numbers over which the spawn potential rises from 0 to 1. Defaults 20, 2000.
     pub weber_min: f32,
@@ -85,7 +86,7 @@ pub struct SpumeSimDesc {
     pub foam_lifetime: f32,
     /// Lifespan regained per second per m/s of speed (s/m). Default 0.5.
     pub momentum_gain: f32,
-    /// Most foam particles per screen map node (0 = no limit). Default 16.
+    /// Most foam particles per screen map node (0 = no limit). Default 0.
     pub max_screen_density: u32,
     /// Air drag on spray (1/s). Default 0.5.
     pub spray_drag: f32,
@@ -113,6 +114,10 @@ pub struct SpumeSimDesc {
     /// V-cycle, McAdams et al. 2010) or SPUME_PRESSURE_PRECONDITIONER_MIC0. Appended after ABI 2's
     /// first layout: a struct_size that ends before it gets the default.
     pub pressure_preconditioner: u32,
+    /// The length l of the Weber number (m); 0 = the cell size (default). Set one to keep the
+    /// foam amount across resolutions. Appended after pressure_preconditioner: a struct_size
+    /// that ends before it gets the default.
+    pub weber_length: f32,
 }
 
 /// A simulation handle (opaque). One thread at a time; separate handles are independent.
@@ -174,6 +179,7 @@ pub(super) fn default_sim_desc() -> SpumeSimDesc {
         metrics: d.foam.metrics as u32,
         water_source: SPUME_WATER_SOURCE_SIMULATED,
         pressure_preconditioner: SPUME_PRESSURE_PRECONDITIONER_MULTIGRID,
+        weber_length: d.foam.weber_length,
     }
 }
 
@@ -241,6 +247,7 @@ fn sim_desc_from_c(c: &SpumeSimDesc) -> Call<SimDesc> {
             spawn_rate: c.spawn_rate,
             weber_min: c.weber_min,
             weber_max: c.weber_max,
+            weber_length: c.weber_length,
             lifetime: c.foam_lifetime,
             momentum_gain: c.momentum_gain,
             max_screen_density: c.max_screen_density,
@@ -256,8 +263,8 @@ fn sim_desc_from_c(c: &SpumeSimDesc) -> Call<SimDesc> {
     })
 }
 
-// ABI 2 published the struct up to water_source: pressure_preconditioner (appended since) is
-// optional, taking its default when a caller's struct ends before it.
+// ABI 2 published the struct up to water_source: pressure_preconditioner and weber_length
+// (appended since) are optional, taking their defaults when a caller's struct ends before them.
 versioned!(SpumeSimDesc, default_sim_desc(),
     min_size = std::mem::offset_of!(SpumeSimDesc, pressure_preconditioner);
     struct_size, abi_version, domain_min, domain_max, cell_size, gravity, worker_count, seed,
@@ -267,7 +274,7 @@ versioned!(SpumeSimDesc, default_sim_desc(),
     log_callback, log_user_data, curvature_iterations, spawn_rate, weber_min, weber_max,
     foam_lifetime, momentum_gain, max_screen_density, spray_drag, bubble_buoyancy, bubble_drag,
     cohesion, angular_support, angular_velocity_limit, compare_baseline, metrics, water_source,
-    pressure_preconditioner);
+    pressure_preconditioner, weber_length);
 
 /// Fills desc with the defaults. Use SPUME_SIM_DESC_INIT(&desc).
 #[no_mangle]

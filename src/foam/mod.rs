@@ -196,6 +196,11 @@ impl FoamStage {
                     "checkpoint is corrupt: foam arrays differ in length or hold an unknown kind",
                 ));
             }
+            if !crate::io::bin::all_unique(&s.id) {
+                return Err(crate::Error::invalid(
+                    "checkpoint is corrupt: a foam particle id repeats",
+                ));
+            }
             Ok(s)
         }
         let mut f = FoamStage {

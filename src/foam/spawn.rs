@@ -1,5 +1,5 @@
 //! Spawning (Sec. 3.1.2): candidate triangles unprojected to 3D (Eq. 7-8), foam per triangle from the
-//! Weber number We = rho |u|^2 l / sigma of the water there, clamped as Ihmsen et al. (2012) clamp
+//! Weber number We = rho |u|^2 l / sigma of the water there (l `weber_length`, else the cell size), clamped as Ihmsen et al. (2012) clamp
 //! their potentials, times the water particles of a surface layer under the triangle (area times
 //! `spawn_rate` dt over one particle's volume) and dt: foam per water particle, so the foam / water
 //! ratio does not depend on the grid resolution (Table 2 counts foam against water). Positions
@@ -48,7 +48,11 @@ pub fn spawn(
     room: usize,
 ) -> (Vec<Birth>, u64) {
     let h = m.spacing;
-    let l = frame.cell_size;
+    let l = if p.weber_length > 0.0 {
+        p.weber_length
+    } else {
+        frame.cell_size
+    };
     let r = frame.particle_radius;
     let eye = cam.eye();
     let fwd = cam.forward_world();

@@ -14,6 +14,13 @@ pub fn checksum(bytes: &[u8]) -> u64 {
     h
 }
 
+/// Whether no id repeats (a checkpoint's particle ids must not: the API promises unique ids).
+pub fn all_unique(ids: &[u64]) -> bool {
+    let mut s = ids.to_vec();
+    s.sort_unstable();
+    s.windows(2).all(|w| w[0] != w[1])
+}
+
 #[derive(Default)]
 pub struct Enc(pub Vec<u8>);
 

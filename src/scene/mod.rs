@@ -496,6 +496,7 @@ impl Scene {
         set!(f.spawn_rate, fp.spawn_rate);
         set!(f.weber_min, fp.weber_min);
         set!(f.weber_max, fp.weber_max);
+        set!(f.weber_length, fp.weber_length);
         set!(f.lifetime, fp.lifetime);
         set!(f.momentum_gain, fp.momentum_gain);
         set!(f.max_screen_density, fp.max_screen_density);

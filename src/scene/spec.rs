@@ -77,6 +77,7 @@ pub struct FoamSpec {
     pub spawn_rate: Option<f32>,
     pub weber_min: Option<f32>,
     pub weber_max: Option<f32>,
+    pub weber_length: Option<f32>,
     pub lifetime: Option<f32>,
     pub momentum_gain: Option<f32>,
     pub max_screen_density: Option<u32>,

@@ -17,8 +17,8 @@ use std::io::{Read, Write};
 use std::path::Path;
 
 const MAGIC: &[u8; 8] = b"SPUMECKP";
-/// The format this library writes and reads.
-pub const CHECKPOINT_VERSION: u32 = 1;
+/// The format this library writes; it reads this one and 1 (before `weber_length`).
+pub const CHECKPOINT_VERSION: u32 = 2;
 const HEADER: usize = 8 + 4 + 8 + 8;
 
 fn io_err(what: String, e: std::io::Error) -> Error {
@@ -82,6 +82,7 @@ fn desc(e: &mut Enc, d: &SimDesc) {
         spawn_rate,
         weber_min,
         weber_max,
+        weber_length,
         lifetime,
         momentum_gain,
         max_screen_density,
@@ -122,9 +123,11 @@ fn desc(e: &mut Enc, d: &SimDesc) {
     }
     e.bool(*compare_baseline);
     e.bool(*metrics);
+    e.f32(*weber_length);
 }
 
-fn get_desc(d: &mut Dec) -> Result<SimDesc> {
+/// `version`: the file's format (1 has no `weber_length`: 0, the cell size, as then).
+fn get_desc(d: &mut Dec, version: u32) -> Result<SimDesc> {
     let w = "the description";
     let mut s = SimDesc {
         domain_min: d.arr3(w)?,
@@ -196,6 +199,9 @@ fn get_desc(d: &mut Dec) -> Result<SimDesc> {
     f.velocity_limit = d.f32(w)?;
     f.compare_baseline = d.bool(w)?;
     f.metrics = d.bool(w)?;
+    if version >= 2 {
+        f.weber_length = d.f32(w)?;
+    }
     Ok(s)
 }
 
@@ -404,9 +410,9 @@ impl Simulation {
                 "checkpoint format {version} is newer than this library's ({CHECKPOINT_VERSION}): load it with the spume that wrote it"
             )));
         }
-        if version != CHECKPOINT_VERSION {
+        if version == 0 {
             return Err(Error::invalid(format!(
-                "checkpoint format {version} is not this library's ({CHECKPOINT_VERSION})"
+                "checkpoint format {version} is not one this library reads (1 to {CHECKPOINT_VERSION})"
             )));
         }
         let len = u64::from_le_bytes(buf[12..20].try_into().unwrap());
@@ -443,7 +449,7 @@ impl Simulation {
             ));
         }
         let mut d = Dec::new(payload);
-        let desc = get_desc(&mut d)?;
+        let desc = get_desc(&mut d, version)?;
         let mut sim = Simulation::new(desc)?;
         sim.water.decode(&sim.exec, &mut d)?;
         sim.foam = FoamStage::decode(&mut d)?;

@@ -191,6 +191,9 @@ impl Flip {
                 p.affine.len()
             )));
         }
+        if !crate::io::bin::all_unique(&p.id) {
+            return Err(corrupt("a water particle id repeats"));
+        }
         let ns = d.len(5, "solids")?;
         self.solids.clear();
         for _ in 0..ns {

@@ -205,7 +205,7 @@ impl<'a> Bytes<'a> {
 /// A checkpoint's header (magic, version, length, checksum) and its description's bytes
 /// (`src/sim/checkpoint.rs`).
 const CKP_HEADER: usize = 28;
-const CKP_DESC: usize = 175;
+const CKP_DESC: usize = 179;
 
 /// FNV-1a 64, the checkpoint's checksum.
 fn fnv1a(bytes: &[u8]) -> u64 {

@@ -132,6 +132,7 @@ class SimDesc(_Struct):
         ("bubble_buoyancy", _flt), ("bubble_drag", _flt), ("cohesion", _flt),
         ("angular_support", _flt), ("angular_velocity_limit", _flt), ("compare_baseline", _u32),
         ("metrics", _u32), ("water_source", _u32), ("pressure_preconditioner", _u32),
+        ("weber_length", _flt),
     ]
 
 
@@ -250,7 +251,8 @@ _HEADER_DECLS = {
         float foam_lifetime; float momentum_gain; uint32_t max_screen_density;
         float spray_drag; float bubble_buoyancy; float bubble_drag; float cohesion;
         float angular_support; float angular_velocity_limit; uint32_t compare_baseline;
-        uint32_t metrics; uint32_t water_source; uint32_t pressure_preconditioner;""",
+        uint32_t metrics; uint32_t water_source; uint32_t pressure_preconditioner;
+        float weber_length;""",
     "SpumeEmitterDesc": """size_t struct_size; uint32_t shape; float half_extents[3];
         float radius; float half_height; float transform[16]; uint32_t matrix_layout;
         float velocity[3]; float rate; uint32_t enabled;""",
