@@ -239,6 +239,12 @@ impl FoamStage {
             f.maps = Some(m);
         }
         f.next_id = d.u64("next foam id")?;
+        let below = |s: &FoamSet| s.id.iter().all(|&i| i < f.next_id);
+        if !below(&f.set) || !f.baseline.as_ref().is_none_or(below) {
+            return Err(crate::Error::invalid(
+                "checkpoint is corrupt: a foam particle id is not below the next id",
+            ));
+        }
         f.steps = d.u64("foam step count")?;
         Ok(f)
     }

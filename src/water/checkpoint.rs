@@ -314,6 +314,9 @@ impl Flip {
         };
         self.gravity = d.vec3("gravity")?;
         self.next_id = d.u64("next particle id")?;
+        if self.p.id.iter().any(|&i| i >= self.next_id) {
+            return Err(corrupt("a water particle id is not below the next id"));
+        }
         self.time = d.f64("time")?;
         self.steps = d.u64("step count")?;
         let host = d.bool("host water flag")?;
