@@ -95,14 +95,20 @@ impl NeighborGrid {
         g
     }
 
+    /// Cells a window of `radius` reaches either side, at least 1; a window wider than the grid
+    /// covers all of it (which also keeps `i + reach` from overflowing).
+    #[inline]
+    fn reach(&self, radius: f32) -> usize {
+        let widest = self.n.iter().copied().max().unwrap_or(1);
+        ((radius * self.inv_h).ceil().max(1.0) as usize).min(widest)
+    }
+
     /// Flags the cells within `reach` cells (a cube) of a cell holding one of `pts`: the cells that
     /// hold points, then a separable dilation along x, y and z, each pass a gather over the
     /// window of `reach` cells either side (cut into z layers over the workers; booleans, so the
     /// result is the same for any worker count).
     fn mark(&self, exec: &Exec, m: &mut [bool], pts: &[Vec3], radius: f32) {
-        // A window wider than the grid covers all of it (and keeps i + reach from overflowing).
-        let widest = self.n.iter().copied().max().unwrap_or(1);
-        let reach = ((radius * self.inv_h).ceil().max(1.0) as usize).min(widest);
+        let reach = self.reach(radius);
         let mut seed = vec![false; m.len()];
         for p in pts {
             seed[self.cell_of(p)] = true;
@@ -186,8 +192,7 @@ impl NeighborGrid {
     /// visits the 27 surrounding cells), in a fixed order. Distances are the caller's to test.
     #[inline]
     pub fn for_each_candidate(&self, p: &Vec3, radius: f32, mut f: impl FnMut(u32)) {
-        let widest = self.n.iter().copied().max().unwrap_or(1);
-        let reach = ((radius * self.inv_h).ceil().max(1.0) as usize).min(widest);
+        let reach = self.reach(radius);
         let [i, j, k] = self.coords(p);
         for kk in k.saturating_sub(reach)..(k + reach + 1).min(self.n[2]) {
             for jj in j.saturating_sub(reach)..(j + reach + 1).min(self.n[1]) {
