@@ -240,6 +240,14 @@ impl AngularStage {
         let (xw, om) = (frame.positions, &self.omega);
         let min_d2 = (0.1 * h) * (0.1 * h);
         let rate = (p.alpha * dt).clamp(0.0, 1.0);
+        // |omega| per water particle, once (each is read by about 20 foam neighbourhoods).
+        let mut om_norm = vec![0.0f32; om.len()];
+        exec.chunks_mut(&mut om_norm, CHUNK, |s, c| {
+            for (o, n) in c.iter_mut().enumerate() {
+                *n = om[s + o].norm();
+            }
+        });
+        let om_norm = &om_norm;
         exec.chunks_mut3(spin, v, speed, CHUNK, |s, dc, vc, sc| {
             for o in 0..dc.len() {
                 let i = s + o;
@@ -255,7 +263,7 @@ impl AngularStage {
                         return;
                     }
                     wsum += w;
-                    spd += om[j].norm() * w;
+                    spd += om_norm[j] * w;
                     xc += xw[j] * w;
                     wc += om[j] * w;
                 });

@@ -25,7 +25,8 @@ impl NeighborGrid {
     }
 
     /// Like `build`, but only the points in cells within `radius` of one of `near` are indexed:
-    /// queries within `radius` - (one cell) of those points see every neighbour.
+    /// queries within `radius` - (one cell) of those points see every neighbour. Cells are
+    /// enlarged only when there would be more than 8 per point or point of `near`.
     pub fn build_near(
         exec: &Exec,
         points: &[Vec3],
@@ -41,7 +42,11 @@ impl NeighborGrid {
                 .map(|a| (ext[a] / h).ceil().max(1.0) as f64)
                 .product::<f64>()
         };
-        while cells(h) > (8 * points.len() + 4096) as f64 {
+        // Bins are paid per cell (zeroed, summed, marked each build) and queries per candidate
+        // ((cell / h)^3 of them): a grid queried by many more points than it holds (water around
+        // a large foam set) keeps its cells while there are at most 8 per point or query.
+        let queries: usize = near.map_or(0, |(sets, _)| sets.iter().map(|s| s.len()).sum());
+        while cells(h) > (8 * (points.len() + queries) + 4096) as f64 {
             h *= 1.5;
         }
         let n = [0, 1, 2].map(|a| ((ext[a] / h).ceil() as usize).clamp(1, 1 << 12));
@@ -210,10 +215,10 @@ impl NeighborGrid {
     pub fn count_within(&self, points: &[Vec3], p: &Vec3, radius: f32) -> u32 {
         let r2 = radius * radius;
         let mut n = 0;
+        // Branch-free: most candidates are out of range, and a mispredicted branch costs more
+        // than the add.
         self.for_each_candidate(p, radius, |i| {
-            if (points[i as usize] - p).norm_squared() <= r2 {
-                n += 1;
-            }
+            n += ((points[i as usize] - p).norm_squared() <= r2) as u32;
         });
         n
     }
@@ -275,6 +280,27 @@ mod tests {
             g.for_each_candidate(&pts[0], r, |_| seen += 1);
             assert_eq!(seen, 2, "radius {r}");
         }
+    }
+
+    /// Water that drains to a few points in a big domain while a large foam set queries it (the
+    /// paper-size u-corridor: 593 k water, 1.5 M foam, 173^3 bins) keeps bins of the asked size:
+    /// bins 1.5 times larger made every query visit 3.4 times the candidates.
+    #[test]
+    fn a_grid_queried_by_many_points_keeps_its_cells() {
+        let exec = Exec::new(1).unwrap();
+        let few: Vec<Vec3> = (0..2000u64)
+            .map(|i| Vec3::from(crate::math::rng::unit3(crate::math::rng::hash4(3, 0, i, 0))))
+            .collect();
+        let many: Vec<Vec3> = (0..20000u64)
+            .map(|i| Vec3::from(crate::math::rng::unit3(crate::math::rng::hash4(4, 0, i, 0))))
+            .collect();
+        // 50^3 = 125 k bins: more than 8 per water point, fewer than 8 per water and foam point.
+        let (h, lo, hi) = (0.02f32, Vec3::zeros(), Vec3::repeat(1.0));
+        let alone = NeighborGrid::build(&exec, &few, h, lo, hi);
+        assert!(alone.cell_size() > h, "{}", alone.cell_size());
+        let sets: Vec<&[Vec3]> = vec![&many];
+        let queried = NeighborGrid::build_near(&exec, &few, h, lo, hi, Some((&sets, 0.1)));
+        assert_eq!(queried.cell_size(), h);
     }
 
     #[test]

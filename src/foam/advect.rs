@@ -108,6 +108,7 @@ fn cohesion(exec: &Exec, f: &mut FoamSet, frame: &WaterFrame, p: &FoamParams) {
     }
     let r0 = foam_spacing(frame);
     let reach = 2.0 * r0;
+    let reach2 = reach * reach * (1.0 + 1e-4);
     let surf: Vec<u32> = (0..f.len() as u32)
         .filter(|&i| f.kind[i as usize] == SURFACE)
         .collect();
@@ -133,7 +134,13 @@ fn cohesion(exec: &Exec, f: &mut FoamSet, frame: &WaterFrame, p: &FoamParams) {
                     return;
                 }
                 let r = pr[j] - xi;
-                let l = r.norm();
+                // Most candidates are beyond reach: skip them before the square root (the margin
+                // keeps every pair the exact test below would take).
+                let l2 = r.norm_squared();
+                if l2 > reach2 {
+                    return;
+                }
+                let l = l2.sqrt();
                 if l > 1e-12 && l < reach {
                     n += 1;
                     // Closer than r0: push apart (half the overlap each); between r0 and 2 r0: a

@@ -7,29 +7,24 @@ use super::ScreenMaps;
 use crate::math::camera::Camera;
 use crate::par::Exec;
 
-/// Per node: (H in 1/pixel by van der Laan's formula, world size of a pixel at that depth).
-#[inline]
+/// Per node: (H in 1/pixel by van der Laan's formula, world size of a pixel at that depth), at
+/// index `k` of a depth map padded with a border of +inf (`stride` = its row length), so a
+/// neighbour off the map and one across a depth jump are both "no value".
+#[inline(always)]
 fn mean_curvature(
-    m: &ScreenMaps,
     z: &[f32],
-    i: usize,
-    j: usize,
+    k: usize,
+    stride: usize,
+    h: f32,
     c: (f32, f32),
     persp: bool,
     jump: f32,
 ) -> (f32, f32) {
-    let (nx, ny, h) = (m.nx, m.ny, m.spacing);
-    let k = i + nx * j;
     let z0 = z[k];
-    let ok = |a: usize| z[a].is_finite() && (z[a] - z0).abs() < jump;
-    let at = |di: isize, dj: isize| -> Option<f32> {
-        let (a, b) = (i as isize + di, j as isize + dj);
-        if a < 0 || b < 0 || a >= nx as isize || b >= ny as isize {
-            return None;
-        }
-        let q = a as usize + nx * b as usize;
-        if ok(q) {
-            Some(z[q])
+    let at = |q: usize| -> Option<f32> {
+        let v = z[q];
+        if v.is_finite() && (v - z0).abs() < jump {
+            Some(v)
         } else {
             None
         }
@@ -40,9 +35,14 @@ fn mean_curvature(
         (None, Some(n)) => (z0 - n, 0.0),
         (None, None) => (0.0, 0.0),
     };
-    let (zx, zxx) = d1(at(1, 0), at(-1, 0));
-    let (zy, zyy) = d1(at(0, 1), at(0, -1));
-    let zxy = match (at(1, 1), at(-1, -1), at(1, -1), at(-1, 1)) {
+    let (zx, zxx) = d1(at(k + 1), at(k - 1));
+    let (zy, zyy) = d1(at(k + stride), at(k - stride));
+    let zxy = match (
+        at(k + stride + 1),
+        at(k - stride - 1),
+        at(k - stride + 1),
+        at(k + stride - 1),
+    ) {
         (Some(a), Some(b), Some(c2), Some(d)) => 0.25 * (a + b - c2 - d),
         _ => 0.0,
     };
@@ -77,37 +77,53 @@ pub fn curvature_flow(
     );
     let persp = cam.is_perspective();
     let jump = 4.0 * radius;
-    let nx = m.nx;
-    let h = m.spacing;
+    let (nx, ny, h) = (m.nx, m.ny, m.spacing);
+    // The depth with a border of +inf, and a second buffer; each iteration reads one and writes
+    // the other (nodes off the water keep their value).
+    let stride = nx + 2;
+    let mut z = vec![f32::INFINITY; stride * (ny + 2)];
+    for (j, row) in m.depth.chunks(nx).enumerate() {
+        let k = 1 + stride * (j + 1);
+        z[k..k + nx].copy_from_slice(row);
+    }
+    let mut out = z.clone();
     for _ in 0..iterations {
-        let z = m.depth.clone();
-        let mm = &*m;
         let zr = &z;
-        let mut out = z.clone();
-        exec.chunks_mut(&mut out, nx, |s, row| {
-            let j = s / nx;
-            for (i, v) in row.iter_mut().enumerate() {
-                if !zr[s + i].is_finite() {
+        exec.chunks_mut(&mut out, stride, |s, row| {
+            let j = s / stride;
+            if j == 0 || j > ny {
+                return;
+            }
+            let src = &zr[s..s + stride];
+            for i in 1..=nx {
+                let z0 = src[i];
+                if !z0.is_finite() {
+                    row[i] = z0;
                     continue;
                 }
-                let (hv, pixel) = mean_curvature(mm, zr, i, j, c, persp, jump);
+                let (hv, pixel) = mean_curvature(zr, s + i, stride, h, c, persp, jump);
                 // dz/dt = -H (our depth grows away from the camera); explicit step at 0.2 of the
                 // diffusion limit of a node, h^2 * pixel / 2 in these units.
                 let dt = 0.2 * h * h * pixel;
-                *v += -hv * dt;
+                row[i] = z0 - hv * dt;
             }
         });
-        m.depth = out;
+        std::mem::swap(&mut z, &mut out);
+    }
+    for (j, row) in m.depth.chunks_mut(nx).enumerate() {
+        let k = 1 + stride * (j + 1);
+        row.copy_from_slice(&z[k..k + nx]);
     }
     let mut f = vec![0.0f32; m.depth.len()];
-    let mm = &*m;
+    let zr = &z;
     exec.chunks_mut(&mut f, nx, |s, row| {
         let j = s / nx;
         for (i, v) in row.iter_mut().enumerate() {
-            if !mm.depth[s + i].is_finite() {
+            let k = (i + 1) + stride * (j + 1);
+            if !zr[k].is_finite() {
                 continue;
             }
-            let (hv, pixel) = mean_curvature(mm, &mm.depth, i, j, c, persp, jump);
+            let (hv, pixel) = mean_curvature(zr, k, stride, h, c, persp, jump);
             *v = -hv / pixel.max(1e-30);
         }
     });

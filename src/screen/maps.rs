@@ -150,16 +150,19 @@ pub fn splat(
             let lo_j = ((q.y - q.r).ceil().max(j0 as f32) as usize).max(j0);
             let hi_j = ((q.y + q.r).floor() as isize).min((j0 + h_t) as isize - 1);
             let r2 = q.r * q.r;
+            let front = q.z - radius;
             for j in lo_j as isize..=hi_j {
                 for i in lo_i as isize..=hi_i {
                     let (dxn, dyn_) = (i as f32 - q.x, j as f32 - q.y);
                     let s = (dxn * dxn + dyn_ * dyn_) / r2;
-                    if s > 1.0 {
+                    let li = (i as usize - i0) + w_t * (j as usize - j0);
+                    // The sphere's nearest point (q.z - radius) cannot beat what is there: the
+                    // value below is at least that (sqrt <= 1, rounding is monotone).
+                    if s > 1.0 || front >= z[li] {
                         continue;
                     }
                     // Eq. 4-5: z_ij <- min(z_ij, z_p - r_z h_ij), h_ij = sqrt(1 - dist^2 / r_p^2).
                     let zz = q.z - radius * (1.0 - s).sqrt();
-                    let li = (i as usize - i0) + w_t * (j as usize - j0);
                     if zz < z[li] {
                         z[li] = zz;
                         d[li] = acc[pi as usize];
