@@ -26,7 +26,7 @@ impl NeighborGrid {
 
     /// Like `build`, but only the points in cells within `radius` of one of `near` are indexed:
     /// queries within `radius` - (one cell) of those points see every neighbour. Cells are
-    /// enlarged only when there would be more than 8 per point or point of `near`.
+    /// enlarged only past 8 per point plus 2 per point of `near`.
     pub fn build_near(
         exec: &Exec,
         points: &[Vec3],
@@ -42,11 +42,11 @@ impl NeighborGrid {
                 .map(|a| (ext[a] / h).ceil().max(1.0) as f64)
                 .product::<f64>()
         };
-        // Bins are paid per cell (zeroed, summed, marked each build) and queries per candidate
-        // ((cell / h)^3 of them): a grid queried by many more points than it holds (water around
-        // a large foam set) keeps its cells while there are at most 8 per point or query.
+        // Bins are paid per cell (zeroed, summed, marked each build: about 8 bytes) and queries
+        // per candidate ((cell / h)^3 of them): a grid queried by many more points than it holds
+        // (water around a large foam set) keeps its cells up to 8 per point and 2 per query.
         let queries: usize = near.map_or(0, |(sets, _)| sets.iter().map(|s| s.len()).sum());
-        while cells(h) > (8 * (points.len() + queries) + 4096) as f64 {
+        while cells(h) > (8 * points.len() + 2 * queries + 4096) as f64 {
             h *= 1.5;
         }
         let n = [0, 1, 2].map(|a| ((ext[a] / h).ceil() as usize).clamp(1, 1 << 12));
@@ -291,10 +291,11 @@ mod tests {
         let few: Vec<Vec3> = (0..2000u64)
             .map(|i| Vec3::from(crate::math::rng::unit3(crate::math::rng::hash4(3, 0, i, 0))))
             .collect();
-        let many: Vec<Vec3> = (0..20000u64)
+        let many: Vec<Vec3> = (0..60000u64)
             .map(|i| Vec3::from(crate::math::rng::unit3(crate::math::rng::hash4(4, 0, i, 0))))
             .collect();
-        // 50^3 = 125 k bins: more than 8 per water point, fewer than 8 per water and foam point.
+        // 50^3 = 125 k bins: more than 8 per water point (16 k), fewer than that plus 2 per foam
+        // point (136 k).
         let (h, lo, hi) = (0.02f32, Vec3::zeros(), Vec3::repeat(1.0));
         let alone = NeighborGrid::build(&exec, &few, h, lo, hi);
         assert!(alone.cell_size() > h, "{}", alone.cell_size());
