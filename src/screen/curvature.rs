@@ -81,9 +81,11 @@ pub fn curvature_flow(
     // The depth with a border of +inf, and a second buffer; each iteration reads one and writes
     // the other (nodes off the water keep their value).
     let stride = nx + 2;
+    // Node (i, j) of the map in the padded one.
+    let padded = |i: usize, j: usize| (i + 1) + stride * (j + 1);
     let mut z = vec![f32::INFINITY; stride * (ny + 2)];
     for (j, row) in m.depth.chunks(nx).enumerate() {
-        let k = 1 + stride * (j + 1);
+        let k = padded(0, j);
         z[k..k + nx].copy_from_slice(row);
     }
     let mut out = z.clone();
@@ -111,7 +113,7 @@ pub fn curvature_flow(
         std::mem::swap(&mut z, &mut out);
     }
     for (j, row) in m.depth.chunks_mut(nx).enumerate() {
-        let k = 1 + stride * (j + 1);
+        let k = padded(0, j);
         row.copy_from_slice(&z[k..k + nx]);
     }
     let mut f = vec![0.0f32; m.depth.len()];
@@ -119,7 +121,7 @@ pub fn curvature_flow(
     exec.chunks_mut(&mut f, nx, |s, row| {
         let j = s / nx;
         for (i, v) in row.iter_mut().enumerate() {
-            let k = (i + 1) + stride * (j + 1);
+            let k = padded(i, j);
             if !zr[k].is_finite() {
                 continue;
             }
