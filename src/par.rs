@@ -7,6 +7,7 @@
 use crate::error::{Error, Result};
 use rayon::prelude::*;
 use std::ops::Range;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Mutex;
 use std::thread::JoinHandle;
 
@@ -76,6 +77,50 @@ impl Exec {
             Some(p) => p.install(f),
             None => f(),
         }
+    }
+
+    /// Like `install`, but the other workers stay awake until `f` returns: each runs a job that
+    /// steals and runs `f`'s loops, instead of sleeping between loops and being woken for the next
+    /// (a futex wake-up, tens of microseconds on a virtual machine, hundreds of times a step).
+    /// Between loops they spin, yielding the core to any other thread that wants it. Results are
+    /// the same (the chunks depend only on the data).
+    pub fn install_busy<R: Send>(&self, f: impl FnOnce() -> R + Send) -> R {
+        let Some(p) = &self.pool else {
+            return f();
+        };
+        p.install(|| {
+            let done = AtomicBool::new(false);
+            let caller = rayon::current_thread_index();
+            rayon::scope(|s| {
+                for _ in 1..self.threads {
+                    s.spawn(|_| {
+                        // Taken by the caller's own thread while it waits inside `f`: leave (it
+                        // would wait for itself).
+                        if rayon::current_thread_index() == caller {
+                            return;
+                        }
+                        let mut idle = 0u32;
+                        while !done.load(Ordering::Acquire) {
+                            match rayon::yield_now() {
+                                Some(rayon::Yield::Executed) => idle = 0,
+                                Some(rayon::Yield::Idle) => {
+                                    idle += 1;
+                                    if idle % 64 == 0 {
+                                        std::thread::yield_now();
+                                    } else {
+                                        std::hint::spin_loop();
+                                    }
+                                }
+                                None => return,
+                            }
+                        }
+                    });
+                }
+                let r = f();
+                done.store(true, Ordering::Release);
+                r
+            })
+        })
     }
 
     /// `f(start, chunk)` over `data` cut into chunks of `chunk` elements.
@@ -302,6 +347,43 @@ mod tests {
         let (s1, f1) = run(1);
         assert_eq!((s1.clone(), f1.clone()), run(3));
         assert_eq!(f1, (0..50).map(|i| i * 1000).collect::<Vec<_>>());
+    }
+
+    /// The busy install returns `f`'s result, its loops give the serial results, and it returns
+    /// at all (a spinner left waiting, or the caller waiting for a spinner it took itself, would
+    /// hang here), with nested loops, an empty `f`, and more workers than cores.
+    #[test]
+    fn busy_install_runs_the_loops_and_returns() {
+        let serial = Exec::new(1).unwrap();
+        let work = |e: &Exec, round: u64| -> (Vec<u64>, u64) {
+            let mut v = vec![0u64; 20_000];
+            e.chunks_mut(&mut v, 1000, |s, c| {
+                for (o, x) in c.iter_mut().enumerate() {
+                    *x = (s + o) as u64 * round;
+                }
+            });
+            let nested: u64 = e
+                .map_tasks(6, |t| {
+                    e.map_ranges(5000, 700, |r| r.map(|i| i as u64 ^ t as u64).sum::<u64>())
+                        .iter()
+                        .sum::<u64>()
+                })
+                .iter()
+                .sum();
+            (v, nested)
+        };
+        for workers in [1, 2, 3, 5] {
+            let e = Exec::new(workers).unwrap();
+            for round in 0..40 {
+                let got = e.install_busy(|| work(&e, round));
+                assert_eq!(
+                    got,
+                    work(&serial, round),
+                    "{workers} workers, round {round}"
+                );
+                assert_eq!(e.install_busy(|| round), round);
+            }
+        }
     }
 
     #[test]
