@@ -102,7 +102,7 @@ impl Particles {
             if v.is_empty() {
                 return;
             }
-            spare.clear();
+            // Every element is written below: no serial fill first.
             spare.resize(v.len(), T::default());
             let src = &*v;
             exec.chunks_mut(spare, CHUNK, |s, c| {
@@ -181,7 +181,6 @@ pub fn sort_by_cell_with(
     let n = p.len();
     let ncell = dims.cells();
     let mut keys = std::mem::take(&mut scratch.keys);
-    keys.clear();
     keys.resize(n, 0);
     {
         let x = &p.x;
@@ -207,7 +206,7 @@ pub fn sort_by_cell_with(
         let next = &mut scratch.next;
         next.clone_from(&start);
         let perm = &mut scratch.perm;
-        perm.clear();
+        // A permutation: every slot is written once below.
         perm.resize(n, 0);
         for (i, &k) in keys.iter().enumerate() {
             let slot = &mut next[k as usize];

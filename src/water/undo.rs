@@ -27,9 +27,9 @@ pub struct WaterUndo {
     host_radius: f32,
 }
 
-/// `dst = src` with the copy cut into chunks over the workers (reusing `dst`'s buffer).
+/// `dst = src` with the copy cut into chunks over the workers (reusing `dst`'s buffer; not
+/// cleared first: the copy overwrites all of it, and a serial fill would cost a pass of its own).
 pub(crate) fn par_copy<T: Copy + Send + Sync + Default>(exec: &Exec, dst: &mut Vec<T>, src: &[T]) {
-    dst.clear();
     dst.resize(src.len(), T::default());
     exec.chunks_mut(dst, CHUNK, |s, c| c.copy_from_slice(&src[s..s + c.len()]));
 }
