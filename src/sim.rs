@@ -126,6 +126,16 @@ impl Simulation {
         self.exec.threads()
     }
 
+    /// Changes the worker threads (`SimDesc::worker_count`: 0 one per core), for instance after
+    /// loading a checkpoint on another machine. The results do not change: they are bit-identical
+    /// for any worker count. On error (more than 1024, or threads that cannot start) nothing
+    /// changes.
+    pub fn set_worker_count(&mut self, workers: u32) -> Result<()> {
+        self.exec = Exec::new(workers)?;
+        self.desc.worker_count = workers;
+        Ok(())
+    }
+
     /// Grid resolution (cells per axis).
     pub fn resolution(&self) -> [usize; 3] {
         self.water.dims.n

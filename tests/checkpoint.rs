@@ -126,6 +126,31 @@ fn a_loaded_simulation_steps_on_bit_identically() {
     );
 }
 
+/// A 2-worker simulation loaded and set to one worker (`set_worker_count`) steps on to the same
+/// state; a worker count that cannot be had is refused and changes nothing.
+#[test]
+fn a_loaded_simulation_steps_on_alike_on_other_workers() {
+    let mut sim = busy();
+    for _ in 0..20 {
+        sim.step(1.0 / 60.0).unwrap();
+    }
+    let mut resumed = Simulation::load_from_reader(&mut &bytes_of(&sim)[..]).unwrap();
+    assert_eq!(resumed.worker_count(), 2);
+    let err = resumed.set_worker_count(5000).unwrap_err();
+    assert!(err.to_string().contains("5000"), "{err}");
+    assert_eq!(resumed.worker_count(), 2);
+    assert_eq!(resumed.desc().worker_count, 2);
+    resumed.set_worker_count(1).unwrap();
+    assert_eq!(resumed.worker_count(), 1);
+    for _ in 0..20 {
+        sim.step(1.0 / 60.0).unwrap();
+        resumed.step(1.0 / 60.0).unwrap();
+    }
+    assert!(!sim.foam().is_empty());
+    assert_eq!(resumed.state_hash(), sim.state_hash());
+    assert!(resumed.foam() == sim.foam());
+}
+
 /// Saved between a step and the next with water added in between (the last step's surface flags
 /// then count fewer particles than there are): found by the fuzzer, refused as corrupt before.
 #[test]

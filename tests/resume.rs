@@ -66,9 +66,30 @@ fn files(dir: &Path) -> Vec<String> {
 
 #[test]
 fn a_resumed_run_writes_what_an_uninterrupted_one_writes() {
-    let (whole, cut) = (out_dir("whole"), out_dir("cut"));
-    run_ok(&RUN, Some(&whole));
+    resumed_like_uninterrupted("same", &[], &[], "");
+}
+
+/// `--resume DIR --threads N`: a 2-worker run resumed on one worker writes the same files.
+#[test]
+fn a_run_resumed_on_other_workers_writes_the_same_files() {
+    resumed_like_uninterrupted(
+        "threads",
+        &["--threads", "2"],
+        &["--threads", "1"],
+        "1 workers",
+    );
+}
+
+/// Runs `RUN` + `run_extra` whole, and cut off during frame 12 then resumed with `resume_extra`
+/// (its message must contain `says`), and compares what both wrote.
+fn resumed_like_uninterrupted(tag: &str, run_extra: &[&str], resume_extra: &[&str], says: &str) {
+    let (whole, cut) = (
+        out_dir(&format!("whole-{tag}")),
+        out_dir(&format!("cut-{tag}")),
+    );
     let mut args = RUN.to_vec();
+    args.extend(run_extra);
+    run_ok(&args, Some(&whole));
     args.extend(["--checkpoint-every", "5"]);
     run_ok(&args, Some(&cut));
     // Cut off during frame 12, after the checkpoint at frame 10 and the files of frame 11: frame
@@ -80,8 +101,11 @@ fn a_resumed_run_writes_what_an_uninterrupted_one_writes() {
     }
     std::fs::write(cut.join("foam_0012.ply.tmp"), b"half").unwrap();
     std::fs::write(cut.join("animation.png.tmp"), b"half").unwrap();
-    let err = run_ok(&["run", "--resume", cut.to_str().unwrap()], None);
+    let mut resume = vec!["run", "--resume", cut.to_str().unwrap()];
+    resume.extend(resume_extra);
+    let err = run_ok(&resume, None);
     assert!(err.contains("resumed at frame 10 of 12"), "{err}");
+    assert!(err.contains(says), "{err}");
     assert!(err.contains("2 frames in"), "{err}");
     // Every frame file and the animation, byte for byte; stats.jsonl but its timings.
     let names = files(&whole);

@@ -66,7 +66,8 @@ vertical view is kept, the screen maps follow the viewport.
 Ctrl-C finishes the current frame and stops (exit 130); every file written is complete.
 --checkpoint-every K saves the whole simulation to DIR/checkpoint.spumeckp after every K-th frame
 (and when Ctrl-C stops the run), with the run's settings in DIR/resume.toml; `spume run --resume
-DIR` continues from the last checkpoint: the frames after it, stats.jsonl and animation.png come
+DIR [--threads N]` continues from the last checkpoint (on N workers if given; the results do not
+depend on it): the frames after it, stats.jsonl and animation.png come
 out as an uninterrupted run writes them (stats.jsonl's timings aside).";
 
 const FOAM_HELP: &str = "\
@@ -192,10 +193,11 @@ struct RunArgs {
     /// Save a checkpoint every K frames, for --resume
     #[arg(long, value_name = "K", value_parser = clap::value_parser!(u32).range(1..))]
     checkpoint_every: Option<u32>,
-    /// Continue the run in DIR from its last checkpoint, with that run's settings
+    /// Continue the run in DIR from its last checkpoint, with that run's settings (--threads
+    /// may change: the results do not depend on it)
     #[arg(long, value_name = "DIR", conflicts_with_all = [
         "scene", "size_choice", "frames", "fps", "out", "png", "ply", "maps", "compare", "color",
-        "threads", "viewport", "no_animation", "checkpoint_every",
+        "viewport", "no_animation", "checkpoint_every",
     ])]
     resume: Option<PathBuf>,
 }
@@ -389,7 +391,7 @@ fn run(a: RunArgs) -> Result<i32, String> {
         resume,
     } = a;
     if let Some(dir) = resume {
-        return resume_run(&dir);
+        return resume_run(&dir, threads);
     }
     let what = what.expect("clap requires a scene without --resume");
     let size_given = size.name();
@@ -524,8 +526,8 @@ fn run(a: RunArgs) -> Result<i32, String> {
 }
 
 /// `spume run --resume DIR`: the run's settings from DIR/resume.toml, the simulation from its
-/// checkpoint, then the frames after it.
-fn resume_run(dir: &Path) -> Result<i32, String> {
+/// checkpoint (on `threads` workers if given), then the frames after it.
+fn resume_run(dir: &Path, threads: Option<u32>) -> Result<i32, String> {
     let s = resume::Settings::read(dir)?;
     let ckp = resume::checkpoint_path(dir);
     if !ckp.exists() {
@@ -536,6 +538,9 @@ fn resume_run(dir: &Path) -> Result<i32, String> {
         ));
     }
     let mut sim = Simulation::load(&ckp).map_err(e2s)?;
+    if let Some(t) = threads {
+        sim.set_worker_count(t).map_err(e2s)?;
+    }
     let step = sim.stats().step;
     let done = (step / s.steps_per_frame as u64) as u32;
     if step % s.steps_per_frame as u64 != 0 || done > s.frames {
