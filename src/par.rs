@@ -116,9 +116,10 @@ impl Exec {
                         }
                     });
                 }
-                let r = f();
-                done.store(true, Ordering::Release);
-                r
+                // Set also when `f` panics: the scope waits for its jobs before passing the panic
+                // on, and the spinners would wait for `done` for ever.
+                let _done = SetOnDrop(&done);
+                f()
             })
         })
     }
@@ -292,6 +293,15 @@ impl Drop for Exec {
     }
 }
 
+/// Sets its flag when dropped, unwinding included.
+struct SetOnDrop<'a>(&'a AtomicBool);
+
+impl Drop for SetOnDrop<'_> {
+    fn drop(&mut self) {
+        self.0.store(true, Ordering::Release);
+    }
+}
+
 /// Keeps the elements whose `keep` flag is set, in order (an empty vector stays empty).
 pub fn retain_mask<T: Copy>(v: &mut Vec<T>, keep: &[bool]) {
     if v.is_empty() {
@@ -383,6 +393,27 @@ mod tests {
                 );
                 assert_eq!(e.install_busy(|| round), round);
             }
+            // A panic inside (a bug in a stage) comes back out, as from `install`, instead of
+            // leaving the spinners waiting (on a thread of its own, so a hang fails the test), and
+            // the workers are still there for the next call.
+            let e = std::sync::Arc::new(e);
+            let (tx, rx) = std::sync::mpsc::channel();
+            let e2 = e.clone();
+            std::thread::spawn(move || {
+                let hit = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                    e2.install_busy(|| {
+                        e2.map_tasks(4, |t| assert!(t != 2, "a stage's bug"));
+                    })
+                }));
+                let _ = tx.send(hit.is_err());
+            });
+            let hit = rx.recv_timeout(std::time::Duration::from_secs(60));
+            assert_eq!(
+                hit,
+                Ok(true),
+                "{workers} workers: a panic inside hung or was lost"
+            );
+            assert_eq!(e.install_busy(|| work(&e, 3)), work(&serial, 3));
         }
     }
 
