@@ -10,6 +10,7 @@ use std::ops::Range;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Mutex;
 use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
 
 /// Default chunk length for per-particle loops.
 pub const CHUNK: usize = 4096;
@@ -19,15 +20,18 @@ pub struct Exec {
     pool: Option<rayon::ThreadPool>,
     handles: Mutex<Vec<JoinHandle<()>>>,
     threads: usize,
+    /// Cores the process may run on (`install_busy` spins on at most this many).
+    cores: usize,
 }
 
 impl Exec {
     /// `workers`: 0 = one per core, 1 = the caller's thread only, n = n threads.
     pub fn new(workers: u32) -> Result<Exec> {
+        let cores = std::thread::available_parallelism()
+            .map(|n| n.get())
+            .unwrap_or(1);
         let threads = match workers {
-            0 => std::thread::available_parallelism()
-                .map(|n| n.get())
-                .unwrap_or(1),
+            0 => cores,
             n => n as usize,
         };
         if threads > 1024 {
@@ -40,6 +44,7 @@ impl Exec {
                 pool: None,
                 handles: Mutex::new(Vec::new()),
                 threads: 1,
+                cores,
             });
         }
         let handles = Mutex::new(Vec::new());
@@ -63,6 +68,7 @@ impl Exec {
             pool: Some(pool),
             handles,
             threads,
+            cores,
         })
     }
 
@@ -82,40 +88,30 @@ impl Exec {
     /// Like `install`, but the other workers stay awake until `f` returns: each runs a job that
     /// steals and runs `f`'s loops, instead of sleeping between loops and being woken for the next
     /// (a futex wake-up, tens of microseconds on a virtual machine, hundreds of times a step).
-    /// Between loops they spin, yielding the core to any other thread that wants it. Results are
-    /// the same (the chunks depend only on the data).
+    /// Between loops they spin, yielding the core to any other thread that wants it, and after
+    /// `IDLE_SPIN` without work they poll at `IDLE_POLL` instead (a long serial part of `f` then
+    /// costs the host's threads little). At most one spinner per core beside the caller. Results
+    /// are the same (the chunks depend only on the data).
     pub fn install_busy<R: Send>(&self, f: impl FnOnce() -> R + Send) -> R {
         let Some(p) = &self.pool else {
             return f();
         };
+        let spinners = self.threads.min(self.cores).saturating_sub(1);
         p.install(|| {
             let done = AtomicBool::new(false);
             let caller = rayon::current_thread_index();
             rayon::scope(|s| {
-                for _ in 1..self.threads {
-                    s.spawn(|_| {
-                        // Taken by the caller's own thread while it waits inside `f`: leave (it
-                        // would wait for itself).
-                        if rayon::current_thread_index() == caller {
-                            return;
-                        }
-                        let mut idle = 0u32;
-                        while !done.load(Ordering::Acquire) {
-                            match rayon::yield_now() {
-                                Some(rayon::Yield::Executed) => idle = 0,
-                                Some(rayon::Yield::Idle) => {
-                                    idle += 1;
-                                    if idle % 64 == 0 {
-                                        std::thread::yield_now();
-                                    } else {
-                                        std::hint::spin_loop();
-                                    }
-                                }
-                                None => return,
-                            }
-                        }
-                    });
-                }
+                // One job on every worker: the caller's (it would wait for itself) and those past
+                // `spinners` leave at once.
+                s.spawn_broadcast(|_, ctx| {
+                    let (i, Some(c)) = (ctx.index(), caller) else {
+                        return;
+                    };
+                    let rank = if i < c { i } else { i.wrapping_sub(1) };
+                    if i != c && rank < spinners {
+                        spin_until(&done);
+                    }
+                });
                 // Set also when `f` panics: the scope waits for its jobs before passing the panic
                 // on, and the spinners would wait for `done` for ever.
                 let _done = SetOnDrop(&done);
@@ -289,6 +285,35 @@ impl Drop for Exec {
         let handles = std::mem::take(self.handles.get_mut().unwrap_or_else(|e| e.into_inner()));
         for h in handles {
             let _ = h.join();
+        }
+    }
+}
+
+/// Spinning without work for longer than this, a spinner polls at `IDLE_POLL` instead.
+const IDLE_SPIN: Duration = Duration::from_micros(200);
+const IDLE_POLL: Duration = Duration::from_micros(50);
+
+/// Runs the pool's pending jobs until `done`; between them spins, then polls (`install_busy`).
+fn spin_until(done: &AtomicBool) {
+    let mut idle = 0u32;
+    let mut since = Instant::now();
+    while !done.load(Ordering::Acquire) {
+        match rayon::yield_now() {
+            Some(rayon::Yield::Executed) => idle = 0,
+            Some(rayon::Yield::Idle) => {
+                if idle == 0 {
+                    since = Instant::now();
+                }
+                idle = idle.wrapping_add(1);
+                if idle % 64 != 0 {
+                    std::hint::spin_loop();
+                } else if since.elapsed() < IDLE_SPIN {
+                    std::thread::yield_now();
+                } else {
+                    std::thread::sleep(IDLE_POLL);
+                }
+            }
+            None => return,
         }
     }
 }
