@@ -20,7 +20,7 @@ pub struct Exec {
     pool: Option<rayon::ThreadPool>,
     handles: Mutex<Vec<JoinHandle<()>>>,
     threads: usize,
-    /// Cores the process may run on (`install_busy` spins on at most this many).
+    /// Cores the process may run on (`install` spins on at most this many).
     cores: usize,
 }
 
@@ -77,22 +77,15 @@ impl Exec {
         self.threads
     }
 
-    /// Runs `f` inside the pool (or directly when serial).
-    pub fn install<R: Send>(&self, f: impl FnOnce() -> R + Send) -> R {
-        match &self.pool {
-            Some(p) => p.install(f),
-            None => f(),
-        }
-    }
-
-    /// Like `install`, but the other workers stay awake until `f` returns: each runs a job that
-    /// steals and runs `f`'s loops, instead of sleeping between loops and being woken for the next
-    /// (a futex wake-up, tens of microseconds on a virtual machine, hundreds of times a step).
+    /// Runs `f` inside the pool (or directly when serial), the other workers awake until it
+    /// returns: each runs a job that steals and runs `f`'s loops, instead of sleeping between
+    /// loops and being woken for the next (a futex wake-up, tens of microseconds on a virtual
+    /// machine, hundreds of times a step).
     /// Between loops they spin, yielding the core to any other thread that wants it, and after
     /// `IDLE_SPIN` without work they poll at `IDLE_POLL` instead (a long serial part of `f` then
     /// costs the host's threads little). At most one spinner per core beside the caller. Results
     /// are the same (the chunks depend only on the data).
-    pub fn install_busy<R: Send>(&self, f: impl FnOnce() -> R + Send) -> R {
+    pub fn install<R: Send>(&self, f: impl FnOnce() -> R + Send) -> R {
         let Some(p) = &self.pool else {
             return f();
         };
@@ -107,8 +100,8 @@ impl Exec {
                     let (i, Some(c)) = (ctx.index(), caller) else {
                         return;
                     };
-                    let rank = if i < c { i } else { i.wrapping_sub(1) };
-                    if i != c && rank < spinners {
+                    // Rank among the workers other than the caller.
+                    if i != c && i - usize::from(i > c) < spinners {
                         spin_until(&done);
                     }
                 });
@@ -293,7 +286,7 @@ impl Drop for Exec {
 const IDLE_SPIN: Duration = Duration::from_micros(200);
 const IDLE_POLL: Duration = Duration::from_micros(50);
 
-/// Runs the pool's pending jobs until `done`; between them spins, then polls (`install_busy`).
+/// Runs the pool's pending jobs until `done`; between them spins, then polls (`install`).
 fn spin_until(done: &AtomicBool) {
     let mut idle = 0u32;
     let mut since = Instant::now();
@@ -384,7 +377,7 @@ mod tests {
         assert_eq!(f1, (0..50).map(|i| i * 1000).collect::<Vec<_>>());
     }
 
-    /// The busy install returns `f`'s result, its loops give the serial results, and it returns
+    /// `install` returns `f`'s result, its loops give the serial results, and it returns
     /// at all (a spinner left waiting, or the caller waiting for a spinner it took itself, would
     /// hang here), with nested loops, an empty `f`, and more workers than cores.
     #[test]
@@ -410,15 +403,15 @@ mod tests {
         for workers in [1, 2, 3, 5] {
             let e = Exec::new(workers).unwrap();
             for round in 0..40 {
-                let got = e.install_busy(|| work(&e, round));
+                let got = e.install(|| work(&e, round));
                 assert_eq!(
                     got,
                     work(&serial, round),
                     "{workers} workers, round {round}"
                 );
-                assert_eq!(e.install_busy(|| round), round);
+                assert_eq!(e.install(|| round), round);
             }
-            // A panic inside (a bug in a stage) comes back out, as from `install`, instead of
+            // A panic inside (a bug in a stage) comes back out, as from rayon's install, instead of
             // leaving the spinners waiting (on a thread of its own, so a hang fails the test), and
             // the workers are still there for the next call.
             let e = std::sync::Arc::new(e);
@@ -426,7 +419,7 @@ mod tests {
             let e2 = e.clone();
             std::thread::spawn(move || {
                 let hit = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-                    e2.install_busy(|| {
+                    e2.install(|| {
                         e2.map_tasks(4, |t| assert!(t != 2, "a stage's bug"));
                     })
                 }));
@@ -438,7 +431,7 @@ mod tests {
                 Ok(true),
                 "{workers} workers: a panic inside hung or was lost"
             );
-            assert_eq!(e.install_busy(|| work(&e, 3)), work(&serial, 3));
+            assert_eq!(e.install(|| work(&e, 3)), work(&serial, 3));
         }
     }
 

@@ -256,9 +256,9 @@ impl Simulation {
         let exec = &self.exec;
         let water = &mut self.water;
         let ws = if water.is_host_fed() {
-            exec.install_busy(|| water.host_step(exec, dt))?
+            exec.install(|| water.host_step(exec, dt))?
         } else {
-            exec.install_busy(|| water.step(exec, dt))
+            exec.install(|| water.step(exec, dt))
         };
         if self.guard_on {
             let t0 = std::time::Instant::now();
@@ -275,7 +275,7 @@ impl Simulation {
             &self.desc.foam,
             self.desc.seed,
         );
-        exec.install_busy(|| foam.step(exec, &frame, &mut l, cam, fp, seed, dt));
+        exec.install(|| foam.step(exec, &frame, &mut l, cam, fp, seed, dt));
         self.water.p.aux = l;
         // Outflow takes the foam with the water.
         if !self.water.kills.is_empty() {
