@@ -7,7 +7,7 @@
 use crate::error::{Error, Result};
 use rayon::prelude::*;
 use std::ops::Range;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::Mutex;
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
@@ -83,8 +83,9 @@ impl Exec {
     /// machine, hundreds of times a step).
     /// Between loops they spin, yielding the core to any other thread that wants it, and after
     /// `IDLE_SPIN` without work they poll at `IDLE_POLL` instead (a long serial part of `f` then
-    /// costs the host's threads little). At most one spinner per core beside the caller. Results
-    /// are the same (the chunks depend only on the data).
+    /// costs the host's threads little). At most one spinner per core beside the caller. `f`
+    /// starts once they spin (or after `ARRIVAL_WAIT`; a later one leaves at once). Results are
+    /// the same (the chunks depend only on the data).
     pub fn install<R: Send>(&self, f: impl FnOnce() -> R + Send) -> R {
         let Some(p) = &self.pool else {
             return f();
@@ -92,6 +93,8 @@ impl Exec {
         let spinners = self.threads.min(self.cores).saturating_sub(1);
         p.install(|| {
             let done = AtomicBool::new(false);
+            let started = AtomicBool::new(false);
+            let arrived = AtomicUsize::new(0);
             let caller = rayon::current_thread_index();
             rayon::scope(|s| {
                 // One job on every worker: the caller's (it would wait for itself) and those past
@@ -101,10 +104,24 @@ impl Exec {
                         return;
                     };
                     // Rank among the workers other than the caller.
-                    if i != c && i - usize::from(i > c) < spinners {
-                        spin_until(&done);
+                    if i == c || i - usize::from(i > c) >= spinners {
+                        return;
                     }
+                    // Once `f` has started, this job may run inside one of `f`'s jobs that this
+                    // worker stole before its broadcast (it waits for a stolen half): spinning
+                    // there until `f` ends would wait for itself. Before, no job of `f` exists.
+                    if started.load(Ordering::SeqCst) {
+                        return;
+                    }
+                    arrived.fetch_add(1, Ordering::SeqCst);
+                    spin_until(&done);
                 });
+                // Wait a little for the spinners to arrive (a wake-up), so that they spin.
+                let t = Instant::now();
+                while arrived.load(Ordering::SeqCst) < spinners && t.elapsed() < ARRIVAL_WAIT {
+                    std::thread::yield_now();
+                }
+                started.store(true, Ordering::SeqCst);
                 // Set also when `f` panics: the scope waits for its jobs before passing the panic
                 // on, and the spinners would wait for `done` for ever.
                 let _done = SetOnDrop(&done);
@@ -282,6 +299,8 @@ impl Drop for Exec {
     }
 }
 
+/// How long `install` waits for its spinners to start before it runs `f` without the late ones.
+const ARRIVAL_WAIT: Duration = Duration::from_micros(500);
 /// Spinning without work for longer than this, a spinner polls at `IDLE_POLL` instead.
 const IDLE_SPIN: Duration = Duration::from_micros(200);
 const IDLE_POLL: Duration = Duration::from_micros(50);
@@ -432,6 +451,49 @@ mod tests {
                 "{workers} workers: a panic inside hung or was lost"
             );
             assert_eq!(e.install(|| work(&e, 3)), work(&serial, 3));
+        }
+    }
+
+    /// Back-to-back installs of nested loops, as a step's three calls: a worker still awake from
+    /// the last call may steal a loop of `f` before it takes its spinner job, and a spinner run
+    /// inside that loop's wait would wait for `f`, which waits for the loop (CI hung so, in a
+    /// tiny tornado run on 2 workers).
+    #[test]
+    fn back_to_back_installs_never_deadlock() {
+        let (tx, rx) = std::sync::mpsc::channel();
+        std::thread::spawn(move || {
+            for workers in [2, 8] {
+                let mut e = Exec::new(workers).unwrap();
+                // A spinner on every worker, more than the cores: the race is likelier (before the
+                // fix, 8 workers hung in 3 of 4 runs here).
+                e.cores = workers as usize;
+                for round in 0..20_000u64 {
+                    let got = e.install(|| {
+                        e.map_tasks(4, |t| {
+                            e.map_ranges(64, 8, |r| r.map(|i| i as u64 * t as u64).sum::<u64>())
+                                .iter()
+                                .sum::<u64>()
+                        })
+                    });
+                    let want: Vec<u64> = (0..4).map(|t| t * (0..64).sum::<u64>()).collect();
+                    assert_eq!(got, want, "{workers} workers, round {round}");
+                    if round % 1000 == 0 {
+                        let _ = tx.send(round);
+                    }
+                }
+            }
+            let _ = tx.send(u64::MAX);
+        });
+        loop {
+            // 60 s without progress: hung (a thousand rounds take milliseconds).
+            match rx.recv_timeout(std::time::Duration::from_secs(60)) {
+                Ok(u64::MAX) => break,
+                Ok(_) => {}
+                Err(std::sync::mpsc::RecvTimeoutError::Timeout) => {
+                    panic!("back-to-back installs hung")
+                }
+                Err(e) => panic!("the rounds failed (see the panic above): {e}"),
+            }
         }
     }
 
