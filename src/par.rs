@@ -8,7 +8,7 @@ use crate::error::{Error, Result};
 use rayon::prelude::*;
 use std::ops::Range;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
-use std::sync::Mutex;
+use std::sync::{Mutex, TryLockError};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
@@ -22,16 +22,25 @@ pub struct Exec {
     threads: usize,
     /// Cores the process may run on (`install` spins on at most this many).
     cores: usize,
+    /// How long `install` waits for its spinners to arrive (`ARRIVAL_WAIT`; tests shorten it).
+    arrival_wait: Duration,
+    /// Held by the `install` that has spinners: two at once could each spin inside the other's
+    /// jobs and wait for each other, so a second one at the same time runs without spinners.
+    spinning: Mutex<()>,
 }
 
 impl Exec {
     /// `workers`: 0 = one per core, 1 = the caller's thread only, n = n threads.
     pub fn new(workers: u32) -> Result<Exec> {
-        let cores = std::thread::available_parallelism()
-            .map(|n| n.get())
-            .unwrap_or(1);
+        // Asked only when needed: not for a serial simulation (std's cached cgroup probe inside
+        // is an atomic that Helgrind reports as a race between simulations created at once).
+        let cores = || {
+            std::thread::available_parallelism()
+                .map(|n| n.get())
+                .unwrap_or(1)
+        };
         let threads = match workers {
-            0 => cores,
+            0 => cores(),
             n => n as usize,
         };
         if threads > 1024 {
@@ -44,9 +53,12 @@ impl Exec {
                 pool: None,
                 handles: Mutex::new(Vec::new()),
                 threads: 1,
-                cores,
+                cores: 1,
+                arrival_wait: ARRIVAL_WAIT,
+                spinning: Mutex::new(()),
             });
         }
+        let cores = if workers == 0 { threads } else { cores() };
         let handles = Mutex::new(Vec::new());
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(threads)
@@ -69,6 +81,8 @@ impl Exec {
             handles,
             threads,
             cores,
+            arrival_wait: ARRIVAL_WAIT,
+            spinning: Mutex::new(()),
         })
     }
 
@@ -89,6 +103,12 @@ impl Exec {
     pub fn install<R: Send>(&self, f: impl FnOnce() -> R + Send) -> R {
         let Some(p) = &self.pool else {
             return f();
+        };
+        let _spinning = match self.spinning.try_lock() {
+            Ok(g) => g,
+            // A panic in an earlier `f` poisoned it; the lock itself is sound.
+            Err(TryLockError::Poisoned(e)) => e.into_inner(),
+            Err(TryLockError::WouldBlock) => return p.install(f),
         };
         let spinners = self.threads.min(self.cores).saturating_sub(1);
         p.install(|| {
@@ -116,15 +136,15 @@ impl Exec {
                     arrived.fetch_add(1, Ordering::SeqCst);
                     spin_until(&done);
                 });
-                // Wait a little for the spinners to arrive (a wake-up), so that they spin.
-                let t = Instant::now();
-                while arrived.load(Ordering::SeqCst) < spinners && t.elapsed() < ARRIVAL_WAIT {
-                    std::thread::yield_now();
-                }
-                started.store(true, Ordering::SeqCst);
                 // Set also when `f` panics: the scope waits for its jobs before passing the panic
                 // on, and the spinners would wait for `done` for ever.
                 let _done = SetOnDrop(&done);
+                // Wait a little for the spinners to arrive (a wake-up), so that they spin.
+                let t = Instant::now();
+                while arrived.load(Ordering::SeqCst) < spinners && t.elapsed() < self.arrival_wait {
+                    std::thread::yield_now();
+                }
+                started.store(true, Ordering::SeqCst);
                 f()
             })
         })
@@ -462,12 +482,18 @@ mod tests {
     fn back_to_back_installs_never_deadlock() {
         let (tx, rx) = std::sync::mpsc::channel();
         std::thread::spawn(move || {
-            for workers in [2, 8] {
+            // No wait for the spinners too: late ones, which meet the race, are then common.
+            for (workers, wait, rounds) in [
+                (2, ARRIVAL_WAIT, 5_000),
+                (8, ARRIVAL_WAIT, 5_000),
+                (8, Duration::ZERO, 20_000),
+            ] {
                 let mut e = Exec::new(workers).unwrap();
                 // A spinner on every worker, more than the cores: the race is likelier (before the
                 // fix, 8 workers hung in 3 of 4 runs here).
                 e.cores = workers as usize;
-                for round in 0..20_000u64 {
+                e.arrival_wait = wait;
+                for round in 0..rounds {
                     let got = e.install(|| {
                         e.map_tasks(4, |t| {
                             e.map_ranges(64, 8, |r| r.map(|i| i as u64 * t as u64).sum::<u64>())
@@ -476,7 +502,7 @@ mod tests {
                         })
                     });
                     let want: Vec<u64> = (0..4).map(|t| t * (0..64).sum::<u64>()).collect();
-                    assert_eq!(got, want, "{workers} workers, round {round}");
+                    assert_eq!(got, want, "{workers} workers, wait {wait:?}, round {round}");
                     if round % 1000 == 0 {
                         let _ = tx.send(round);
                     }
@@ -491,6 +517,50 @@ mod tests {
                 Ok(_) => {}
                 Err(std::sync::mpsc::RecvTimeoutError::Timeout) => {
                     panic!("back-to-back installs hung")
+                }
+                Err(e) => panic!("the rounds failed (see the panic above): {e}"),
+            }
+        }
+    }
+
+    /// Installs on one `Exec` from two threads at once (a host may share it): right results, and
+    /// they return. Each could spin inside the other's jobs and wait for it, so only one at a
+    /// time has spinners (without that lock, 3 runs here did not meet the cycle: it is rarer).
+    #[test]
+    fn overlapping_installs_never_deadlock() {
+        let mut e = Exec::new(8).unwrap();
+        e.cores = 8;
+        e.arrival_wait = Duration::ZERO;
+        let e = std::sync::Arc::new(e);
+        let (tx, rx) = std::sync::mpsc::channel();
+        for caller in 0..2u64 {
+            let (e, tx) = (e.clone(), tx.clone());
+            std::thread::spawn(move || {
+                for round in 0..5_000u64 {
+                    let got = e.install(|| {
+                        e.map_tasks(4, |t| {
+                            e.map_ranges(64, 8, |r| r.map(|i| (i + t) as u64).sum::<u64>())
+                                .iter()
+                                .sum::<u64>()
+                        })
+                    });
+                    let want: Vec<u64> = (0..4).map(|t| (0..64).map(|i| i + t).sum()).collect();
+                    assert_eq!(got, want, "caller {caller}, round {round}");
+                    if round % 500 == 0 {
+                        let _ = tx.send(round);
+                    }
+                }
+                let _ = tx.send(u64::MAX);
+            });
+        }
+        drop(tx);
+        let mut finished = 0;
+        while finished < 2 {
+            match rx.recv_timeout(std::time::Duration::from_secs(60)) {
+                Ok(u64::MAX) => finished += 1,
+                Ok(_) => {}
+                Err(std::sync::mpsc::RecvTimeoutError::Timeout) => {
+                    panic!("overlapping installs hung")
                 }
                 Err(e) => panic!("the rounds failed (see the panic above): {e}"),
             }
