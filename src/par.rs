@@ -140,9 +140,13 @@ impl Exec {
                 // on, and the spinners would wait for `done` for ever.
                 let _done = SetOnDrop(&done);
                 // Wait a little for the spinners to arrive (a wake-up), so that they spin.
-                let t = Instant::now();
-                while arrived.load(Ordering::SeqCst) < spinners && t.elapsed() < self.arrival_wait {
-                    std::thread::yield_now();
+                if spinners > 0 && !self.arrival_wait.is_zero() {
+                    let t = Instant::now();
+                    while arrived.load(Ordering::SeqCst) < spinners
+                        && t.elapsed() < self.arrival_wait
+                    {
+                        std::thread::yield_now();
+                    }
                 }
                 started.store(true, Ordering::SeqCst);
                 f()
@@ -474,6 +478,35 @@ mod tests {
         }
     }
 
+    /// One install of nested loops (4 tasks of 8 ranges each), its result checked.
+    fn check_nested_install(e: &Exec, what: impl Fn() -> String) {
+        let got = e.install(|| {
+            e.map_tasks(4, |t| {
+                e.map_ranges(64, 8, |r| r.map(|i| (i * t + i) as u64).sum::<u64>())
+                    .iter()
+                    .sum::<u64>()
+            })
+        });
+        let want: Vec<u64> = (0..4u64)
+            .map(|t| (0..64).map(|i| i * t + i).sum())
+            .collect();
+        assert_eq!(got, want, "{}", what());
+    }
+
+    /// Waits for `callers` threads to send `u64::MAX` (they send progress on the way): 60 s
+    /// without a message is a hang (a thousand rounds take milliseconds).
+    fn wait_for_callers(rx: std::sync::mpsc::Receiver<u64>, callers: usize, what: &str) {
+        let mut finished = 0;
+        while finished < callers {
+            match rx.recv_timeout(std::time::Duration::from_secs(60)) {
+                Ok(u64::MAX) => finished += 1,
+                Ok(_) => {}
+                Err(std::sync::mpsc::RecvTimeoutError::Timeout) => panic!("{what} hung"),
+                Err(e) => panic!("the rounds failed (see the panic above): {e}"),
+            }
+        }
+    }
+
     /// Back-to-back installs of nested loops, as a step's three calls: a worker still awake from
     /// the last call may steal a loop of `f` before it takes its spinner job, and a spinner run
     /// inside that loop's wait would wait for `f`, which waits for the loop (CI hung so, in a
@@ -486,7 +519,8 @@ mod tests {
             for (workers, wait, rounds) in [
                 (2, ARRIVAL_WAIT, 5_000),
                 (8, ARRIVAL_WAIT, 5_000),
-                (8, Duration::ZERO, 20_000),
+                (3, Duration::ZERO, 20_000),
+                (8, Duration::ZERO, 60_000),
             ] {
                 let mut e = Exec::new(workers).unwrap();
                 // A spinner on every worker, more than the cores: the race is likelier (before the
@@ -494,15 +528,7 @@ mod tests {
                 e.cores = workers as usize;
                 e.arrival_wait = wait;
                 for round in 0..rounds {
-                    let got = e.install(|| {
-                        e.map_tasks(4, |t| {
-                            e.map_ranges(64, 8, |r| r.map(|i| i as u64 * t as u64).sum::<u64>())
-                                .iter()
-                                .sum::<u64>()
-                        })
-                    });
-                    let want: Vec<u64> = (0..4).map(|t| t * (0..64).sum::<u64>()).collect();
-                    assert_eq!(got, want, "{workers} workers, wait {wait:?}, round {round}");
+                    check_nested_install(&e, || format!("{workers} workers, {wait:?}, {round}"));
                     if round % 1000 == 0 {
                         let _ = tx.send(round);
                     }
@@ -510,17 +536,7 @@ mod tests {
             }
             let _ = tx.send(u64::MAX);
         });
-        loop {
-            // 60 s without progress: hung (a thousand rounds take milliseconds).
-            match rx.recv_timeout(std::time::Duration::from_secs(60)) {
-                Ok(u64::MAX) => break,
-                Ok(_) => {}
-                Err(std::sync::mpsc::RecvTimeoutError::Timeout) => {
-                    panic!("back-to-back installs hung")
-                }
-                Err(e) => panic!("the rounds failed (see the panic above): {e}"),
-            }
-        }
+        wait_for_callers(rx, 1, "back-to-back installs");
     }
 
     /// Installs on one `Exec` from two threads at once (a host may share it): right results, and
@@ -537,15 +553,7 @@ mod tests {
             let (e, tx) = (e.clone(), tx.clone());
             std::thread::spawn(move || {
                 for round in 0..5_000u64 {
-                    let got = e.install(|| {
-                        e.map_tasks(4, |t| {
-                            e.map_ranges(64, 8, |r| r.map(|i| (i + t) as u64).sum::<u64>())
-                                .iter()
-                                .sum::<u64>()
-                        })
-                    });
-                    let want: Vec<u64> = (0..4).map(|t| (0..64).map(|i| i + t).sum()).collect();
-                    assert_eq!(got, want, "caller {caller}, round {round}");
+                    check_nested_install(&e, || format!("caller {caller}, round {round}"));
                     if round % 500 == 0 {
                         let _ = tx.send(round);
                     }
@@ -554,17 +562,7 @@ mod tests {
             });
         }
         drop(tx);
-        let mut finished = 0;
-        while finished < 2 {
-            match rx.recv_timeout(std::time::Duration::from_secs(60)) {
-                Ok(u64::MAX) => finished += 1,
-                Ok(_) => {}
-                Err(std::sync::mpsc::RecvTimeoutError::Timeout) => {
-                    panic!("overlapping installs hung")
-                }
-                Err(e) => panic!("the rounds failed (see the panic above): {e}"),
-            }
-        }
+        wait_for_callers(rx, 2, "overlapping installs");
     }
 
     #[test]
