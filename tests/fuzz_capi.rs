@@ -12,7 +12,11 @@
 //! SPUME_FUZZ_SEED=1234 ...            # replay a run's seed (printed at its start)
 //! PROPTEST_CASES=500 ...              # cases per batch (default 100)
 //! SPUME_FUZZ_REPLAY=file SPUME_FUZZ_TRACE=1 cargo test --test fuzz_capi committed -- --nocapture
+//! SPUME_FUZZ_HANG_SECONDS=120 ...     # one input running longer fails the run (default 120)
 //! ```
+//!
+//! A hang is a failure too: an input that runs past `SPUME_FUZZ_HANG_SECONDS` is written to
+//! `tests/fuzz/corpus/hang-*` and the process exits with status 1 (it cannot be shrunk).
 
 #[path = "fuzz/harness.rs"]
 mod harness;
@@ -24,7 +28,8 @@ use proptest::test_runner::{
 };
 use std::cell::RefCell;
 use std::path::{Path, PathBuf};
-use std::time::Instant;
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
 
 const REGRESSIONS: &str = "tests/fuzz/capi.proptest-regressions";
 
@@ -38,6 +43,59 @@ fn env_num<T: std::str::FromStr>(name: &str) -> Option<T> {
             .parse()
             .unwrap_or_else(|_| panic!("{name} = {v:?} is not a number"))
     })
+}
+
+/// Ends the process, the input saved, when one input runs too long: a hang would otherwise spend
+/// CI's whole time and name nothing.
+#[derive(Clone)]
+struct Watchdog {
+    current: Arc<Mutex<Option<Watched>>>,
+}
+
+/// The input running: since when, its name, its bytes.
+type Watched = (Instant, String, Vec<u8>);
+
+impl Watchdog {
+    fn start() -> Watchdog {
+        let limit = Duration::from_secs_f64(env_num("SPUME_FUZZ_HANG_SECONDS").unwrap_or(120.0));
+        let w = Watchdog {
+            current: Arc::new(Mutex::new(None)),
+        };
+        let current = w.current.clone();
+        std::thread::spawn(move || loop {
+            std::thread::sleep(Duration::from_millis(500));
+            let g = current.lock().unwrap_or_else(|e| e.into_inner());
+            let Some((t, what, data)) = &*g else {
+                continue;
+            };
+            if t.elapsed() > limit {
+                let dir = root().join("tests/fuzz/corpus");
+                let name = format!("hang-{:016x}", fnv(data));
+                let saved = std::fs::create_dir_all(&dir)
+                    .and_then(|_| std::fs::write(dir.join(&name), data))
+                    .map_or_else(
+                        |e| format!("could not be saved: {e}"),
+                        |_| format!("written to tests/fuzz/corpus/{name}: commit it with the fix"),
+                    );
+                eprintln!(
+                    "fuzz_capi: {what} has run for {:.0} s (SPUME_FUZZ_HANG_SECONDS {:.0}): a hang; the input is {saved}",
+                    t.elapsed().as_secs_f64(),
+                    limit.as_secs_f64()
+                );
+                std::process::exit(1);
+            }
+        });
+        w
+    }
+
+    /// Runs `f`, watched, as the input `data` (`what` names it in the report).
+    fn watch<R>(&self, what: impl FnOnce() -> String, data: &[u8], f: impl FnOnce() -> R) -> R {
+        *self.current.lock().unwrap_or_else(|e| e.into_inner()) =
+            Some((Instant::now(), what(), data.to_vec()));
+        let r = f();
+        *self.current.lock().unwrap_or_else(|e| e.into_inner()) = None;
+        r
+    }
 }
 
 /// Committed inputs in `dirs` (sorted).
@@ -58,7 +116,7 @@ fn corpus_files(dirs: &[&str]) -> Vec<PathBuf> {
 }
 
 /// Runs the inputs of `files` (until `budget` is spent, if given); a failing one is named.
-fn replay(files: &[PathBuf], budget: Option<f64>) -> (harness::Tally, usize) {
+fn replay(files: &[PathBuf], budget: Option<f64>, dog: &Watchdog) -> (harness::Tally, usize) {
     let t0 = Instant::now();
     let mut total = harness::Tally::default();
     let mut n = 0;
@@ -68,7 +126,12 @@ fn replay(files: &[PathBuf], budget: Option<f64>) -> (harness::Tally, usize) {
         }
         n += 1;
         let data = std::fs::read(f).unwrap();
-        let t = std::panic::catch_unwind(|| harness::run(&data))
+        let t = dog
+            .watch(
+                || f.display().to_string(),
+                &data,
+                || std::panic::catch_unwind(|| harness::run(&data)),
+            )
             .unwrap_or_else(|_| panic!("{} fails (see the panic above)", f.display()));
         total.add(&t);
     }
@@ -84,7 +147,7 @@ fn committed_failures_replay_clean() {
         None => corpus_files(&["tests/fuzz/corpus"]),
     };
     let t0 = Instant::now();
-    let (t, _) = replay(&files, None);
+    let (t, _) = replay(&files, None, &Watchdog::start());
     println!(
         "replay: {} inputs, {} C calls ({} OK), {} simulations, {} steps in {:.1} s",
         files.len(),
@@ -113,12 +176,13 @@ fn c_api_survives_random_call_sequences() {
         seconds.map_or("one batch".to_string(), |s| format!("for {s} s"))
     );
     let t0 = Instant::now();
+    let dog = Watchdog::start();
     let total = RefCell::new(harness::Tally::default());
     if seconds.is_some() {
         // Timed runs first replay the coverage-guided corpus (fuzz/corpus/capi: thousands of
         // inputs, too many for the default run), for at most a third of their time.
         let files = corpus_files(&["fuzz/corpus/capi"]);
-        let (t, n) = replay(&files, seconds.map(|s| s / 3.0));
+        let (t, n) = replay(&files, seconds.map(|s| s / 3.0), &dog);
         println!(
             "fuzz_capi: replayed {n} of {} corpus inputs ({} C calls) in {:.0} s",
             files.len(),
@@ -147,10 +211,11 @@ fn c_api_survives_random_call_sequences() {
                 *e += 1;
                 *e
             };
-            let t = harness::run(&data);
+            let what = || format!("case {n} of seed {seed}");
+            let t = dog.watch(what, &data, || harness::run(&data));
             // Determinism: every fourth case runs twice and must end with the same hashes.
             if n % 4 == 0 {
-                let again = harness::run(&data);
+                let again = dog.watch(what, &data, || harness::run(&data));
                 if again.final_hashes != t.final_hashes {
                     return Err(TestCaseError::fail(format!(
                         "the same calls gave different state hashes: {:x?} then {:x?}",

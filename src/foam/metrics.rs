@@ -394,7 +394,7 @@ pub fn mean_nearest_neighbour(exec: Option<&Exec>, points: &[[f32; 2]]) -> f64 {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use crate::foam::{SURFACE, WAVE};
     use crate::frame::{Boundary, VelocityField};
@@ -414,7 +414,7 @@ mod tests {
         fn keep_inside(&self, _x: &mut [Vec3], _v: &mut [Vec3]) {}
     }
 
-    fn frame() -> WaterFrame<'static> {
+    pub(crate) fn frame() -> WaterFrame<'static> {
         WaterFrame {
             positions: &[],
             velocities: &[],
@@ -451,7 +451,7 @@ mod tests {
 
     /// Orthographic camera at the origin looking down -z at the unit square x, y in [0, 1]:
     /// pixel = (W x, H (1 - y)).
-    fn ortho(px: u32) -> Camera {
+    pub(crate) fn ortho(px: u32) -> Camera {
         let (n, f) = (0.1f32, 10.0f32);
         #[rustfmt::skip]
         let projection = [

@@ -5,7 +5,9 @@
 //! ratio does not depend on the grid resolution (Table 2 counts foam against water). Positions
 //! uniform in the triangle, jittered along the view ray by at most the water particle radius.
 //! Counter-based random numbers. At most `room` births a step (the foam budget left): the rest are
-//! counted, not made.
+//! counted, not made. Draws that land out of view are dropped, at most `room` plus one per triangle
+//! a step: a degenerate camera (a triangle unprojected to 1e17 m asks for 1e30 births) then costs
+//! a bounded step, not an endless one.
 
 use super::{SURFACE, WAVE};
 use crate::desc::FoamParams;
@@ -59,7 +61,8 @@ pub fn spawn(
     let per_volume = 1.0 / frame.particle_volume();
     let mut out = Vec::new();
     let mut over = 0u64;
-    for (ti, t) in tris.iter().enumerate() {
+    let mut misses_left = (room as u64).saturating_add(tris.len() as u64);
+    'tris: for (ti, t) in tris.iter().enumerate() {
         let w =
             t.v.map(|q| cam.unproject(&Vec3::new(q[0] * h, q[1] * h, q[2])));
         let area = 0.5 * (w[1] - w[0]).cross(&(w[2] - w[0])).norm();
@@ -90,6 +93,10 @@ pub fn spawn(
             };
             x += ray * ((2.0 * r3 - 1.0) * r);
             if !cam.sees(&x) {
+                if misses_left == 0 {
+                    break 'tris;
+                }
+                misses_left -= 1;
                 continue;
             }
             out.push(Birth {
@@ -100,4 +107,50 @@ pub fn spawn(
         }
     }
     (out, over)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::foam::metrics::tests::{frame, ortho};
+    use std::time::Duration;
+
+    /// Runs `spawn` on one triangle (the 64-pixel unit-square orthographic camera, the spinning
+    /// water of the metrics tests) on a thread, failing if it has not returned after 60 s.
+    fn spawn_one(v: [[f32; 3]; 3], room: usize) -> (Vec<Birth>, u64) {
+        let (tx, rx) = std::sync::mpsc::channel();
+        std::thread::spawn(move || {
+            let m = ScreenMaps {
+                spacing: 1.0,
+                ..Default::default()
+            };
+            let tris = [ScreenTriangle { v, crest: false }];
+            let p = FoamParams::default();
+            let out = spawn(&frame(), &ortho(64), &m, &tris, &p, 0, 0, 0.01, room);
+            tx.send(out).ok();
+        });
+        rx.recv_timeout(Duration::from_secs(60))
+            .expect("spawn did not return within 60 s")
+    }
+
+    /// A triangle far outside the view (a degenerate camera in the fuzzer, seed
+    /// 1797890756359260108) asks for more births than a u64 holds and every draw misses: the
+    /// step must still end. Before the miss budget it drew for ever.
+    #[test]
+    fn births_out_of_view_cost_a_bounded_step() {
+        let (born, over) = spawn_one([[1e9, 0.0, 1.0], [2e9, 0.0, 1.0], [1e9, 1e9, 1.0]], 1000);
+        assert!(born.is_empty(), "{} births out of view", born.len());
+        assert_eq!(over, 0, "misses are not births refused for the budget");
+    }
+
+    /// In view, the budget still binds as before: `room` births, the rest counted as refused.
+    #[test]
+    fn births_in_view_fill_the_room_and_count_the_rest() {
+        let (born, over) = spawn_one([[0.0, 0.0, 1.0], [64.0, 0.0, 1.0], [0.0, 64.0, 1.0]], 100);
+        assert_eq!(born.len(), 100);
+        assert!(
+            over > 0,
+            "a half-screen triangle of fast water asks for more than 100"
+        );
+    }
 }
