@@ -186,3 +186,32 @@ fn normal_scenes_are_never_refused() {
         assert!(worst < SPEED_BOUND / 2.0);
     }
 }
+
+/// The guard keeps a finite state finite; it does not mend one that blew up while it was off
+/// (a fuzz case: water at -3.4e38 m/s stepped unguarded). Turned back on, it refuses every step
+/// from that state, unchanged, rather than hand the NaN on as a good step.
+#[test]
+fn a_state_that_blew_up_unguarded_is_refused_once_the_guard_is_back() {
+    let mut sim = Simulation::new(SimDesc {
+        domain_max: [0.5, 0.25, 0.25],
+        cell_size: 1.0 / 16.0,
+        ..Default::default()
+    })
+    .unwrap();
+    sim.add_fluid_box([0.0, 0.0, 0.0], [0.25, 0.2, 0.25], [0.0, 0.0, -f32::MAX])
+        .unwrap();
+    sim.set_numerical_guard(false);
+    sim.step(1.0 / 120.0).unwrap();
+    let blown = |s: &Simulation| s.water().velocities.iter().any(|v| !v.x.is_finite());
+    assert!(blown(&sim), "the unguarded step should have made NaN");
+    sim.set_numerical_guard(true);
+    let before = snapshot(&sim);
+    for _ in 0..2 {
+        let e = sim.step(1.0 / 120.0).unwrap_err();
+        assert_eq!(e.kind, ErrorKind::Numerical, "{}", e.message);
+        assert!(
+            snapshot(&sim) == before,
+            "the refused step changed the state"
+        );
+    }
+}

@@ -218,6 +218,7 @@ fn fnv1a(bytes: &[u8]) -> u64 {
 struct Slot {
     sim: *mut SpumeSim,
     host: bool,
+    /// The numerical guard is on and the state was finite when it was turned on: values stay finite.
     guard: bool,
     /// max_water_particles when known (from the desc), for counts just above it.
     cap: Option<usize>,
@@ -526,6 +527,31 @@ fn snap(sim: *const SpumeSim) -> Snap {
             s.foam_refused as u64,
         ],
     }
+}
+
+/// Whether every water and foam value of `sim` is finite (positions, velocities, spins, lifetimes).
+fn state_is_finite(sim: *mut SpumeSim) -> bool {
+    // SAFETY: plain data filled by the library.
+    let mut w: SpumeWaterBuffer = unsafe { std::mem::zeroed() };
+    let mut f: SpumeFoamBuffer = unsafe { std::mem::zeroed() };
+    // SAFETY: a live handle.
+    let ok = unsafe { spume_sim_get_water_buffer(sim, &mut w) == SPUME_OK }
+        && unsafe { spume_sim_get_foam_buffer(sim, &mut f) == SPUME_OK };
+    assert!(ok, "buffers of a live handle");
+    let all = |p: *const f32, n: usize| {
+        // SAFETY: a view of n floats (or NULL when there are none).
+        p.is_null()
+            || unsafe { std::slice::from_raw_parts(p, n) }
+                .iter()
+                .all(|c| c.is_finite())
+    };
+    let (n, m) = (w.count, f.count);
+    all(w.positions, 3 * n)
+        && all(w.velocities, 3 * n)
+        && all(w.angular_velocities, 3 * n)
+        && all(f.positions, 3 * m)
+        && all(f.velocities, 3 * m)
+        && all(f.lifetimes, m)
 }
 
 /// The buffers agree with their counts and with each other.
@@ -1746,7 +1772,9 @@ impl Run {
                 let st = unsafe { spume_sim_set_numerical_guard(sim, v) };
                 self.check("spume_sim_set_numerical_guard", st, sim, Some(before));
                 if st == SPUME_OK {
-                    self.slots[i.unwrap()].guard = v == 1;
+                    // The guard keeps a finite state finite; turned on over a state that blew up
+                    // while it was off, it promises nothing about that state.
+                    self.slots[i.unwrap()].guard = v == 1 && state_is_finite(sim);
                 }
             }
             7 => {
