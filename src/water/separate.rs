@@ -8,6 +8,11 @@ use super::particles::{CellIndex, Particles};
 use crate::math::Vec3;
 use crate::par::{Exec, CHUNK};
 
+/// Neighbours a particle is pushed from, per particle of target density (`ppc`): 64 is 8 times
+/// the target in each of the 8 cells looked at, far above what FLIP keeps (the cap binds only in a
+/// pile, and keeps a step linear in the particles).
+pub const NEIGHBOUR_CAP: usize = 64;
+
 /// One separation pass on cell-sorted particles (which then need sorting again).
 pub fn separate(
     exec: &Exec,
@@ -72,13 +77,20 @@ pub fn separate(
             let (j0, j1) = side(g.y, cj, n[1]);
             let (k0, k1) = side(g.z, ck, n[2]);
             let mut d = Vec3::zeros();
-            for kk in k0..=k1 {
+            // At most `NEIGHBOUR_CAP` neighbours a target density each (in cell order): a pile of
+            // many thousands in a cell would make the pass quadratic.
+            let mut left = NEIGHBOUR_CAP * ppc as usize;
+            'cells: for kk in k0..=k1 {
                 for jj in j0..=j1 {
                     for ii in i0..=i1 {
                         for jdx in idx.range(dims.cell(ii, jj, kk)) {
                             if jdx == i {
                                 continue;
                             }
+                            if left == 0 {
+                                break 'cells;
+                            }
+                            left -= 1;
                             let r = xi - xo[jdx];
                             let l2 = r.norm_squared();
                             if l2 < r0 * r0 && l2 > 1e-20 {

@@ -529,6 +529,15 @@ fn snap(sim: *const SpumeSim) -> Snap {
     }
 }
 
+/// Water particles `sim` holds now.
+fn water_count(sim: *mut SpumeSim) -> usize {
+    // SAFETY: plain data filled by the library.
+    let mut w: SpumeWaterBuffer = unsafe { std::mem::zeroed() };
+    // SAFETY: a live handle.
+    assert_eq!(unsafe { spume_sim_get_water_buffer(sim, &mut w) }, SPUME_OK);
+    w.count
+}
+
 /// Whether every water and foam value of `sim` is finite (positions, velocities, spins, lifetimes).
 fn state_is_finite(sim: *mut SpumeSim) -> bool {
     // SAFETY: plain data filled by the library.
@@ -961,8 +970,9 @@ impl Run {
         );
         if st == SPUME_OK {
             assert!(!out.is_null() && out as usize != 1);
-            if size.is_none() {
-                // The base size of a preset is preview-sized: keep the run fast.
+            // The base size of a preset is preview-sized, and a mutated scene may seed millions
+            // of particles (valid, seconds a step): keep the run fast.
+            if size.is_none() || water_count(out) > 200_000 {
                 // SAFETY: a live handle.
                 unsafe { spume_sim_destroy(out) };
                 return;
@@ -1052,6 +1062,15 @@ impl Run {
         self.check("spume_sim_step", st, sim, before);
         if st == SPUME_OK {
             self.tally.steps += 1;
+        }
+        // A mutated scene's particles_per_cell and budget can make the reseeding fill millions of
+        // particles (valid, seconds a step): such a simulation leaves the run.
+        if let (SPUME_OK, Some(i)) = (st, i) {
+            if water_count(sim) > 200_000 {
+                let s = self.slots.remove(i);
+                // SAFETY: a live handle, destroyed once.
+                unsafe { spume_sim_destroy(s.sim) };
+            }
         }
     }
 
@@ -1191,6 +1210,13 @@ impl Run {
                     )
                 };
                 self.check("spume_sim_add_fluid_box", st, sim, before);
+                // A mutated scene may lift the water budget: millions of particles are valid but
+                // take seconds a step, so such a simulation leaves the run.
+                if st == SPUME_OK && water_count(sim) > 200_000 {
+                    let s = self.slots.remove(i.unwrap());
+                    // SAFETY: a live handle, destroyed once.
+                    unsafe { spume_sim_destroy(s.sim) };
+                }
             }
             2 => {
                 let (lo, hi) = self.boxed(b, i);
