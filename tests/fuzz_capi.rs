@@ -69,14 +69,10 @@ impl Watchdog {
                 continue;
             };
             if t.elapsed() > limit {
-                let dir = root().join("tests/fuzz/corpus");
-                let name = format!("hang-{:016x}", fnv(data));
-                let saved = std::fs::create_dir_all(&dir)
-                    .and_then(|_| std::fs::write(dir.join(&name), data))
-                    .map_or_else(
-                        |e| format!("could not be saved: {e}"),
-                        |_| format!("written to tests/fuzz/corpus/{name}: commit it with the fix"),
-                    );
+                let saved = save_input("hang", data).map_or_else(
+                    |e| format!("could not be saved: {e}"),
+                    |name| format!("written to {name}: commit it with the fix"),
+                );
                 eprintln!(
                     "fuzz_capi: {what} has run for {:.0} s (SPUME_FUZZ_HANG_SECONDS {:.0}): a hang; the input is {saved}",
                     t.elapsed().as_secs_f64(),
@@ -96,6 +92,15 @@ impl Watchdog {
         *self.current.lock().unwrap_or_else(|e| e.into_inner()) = None;
         r
     }
+}
+
+/// Writes `data` to `tests/fuzz/corpus/{kind}-{hash}`, returning that path (from the root).
+fn save_input(kind: &str, data: &[u8]) -> std::io::Result<String> {
+    let name = format!("tests/fuzz/corpus/{kind}-{:016x}", fnv(data));
+    let path = root().join(&name);
+    std::fs::create_dir_all(path.parent().unwrap())?;
+    std::fs::write(path, data)?;
+    Ok(name)
 }
 
 /// Committed inputs in `dirs` (sorted).
@@ -229,13 +234,8 @@ fn c_api_survives_random_call_sequences() {
         batches += 1;
         if let Err(e) = r {
             if let TestError::Fail(_, data) = &e {
-                let dir = root().join("tests/fuzz/corpus");
-                std::fs::create_dir_all(&dir).unwrap();
-                let name = format!("fail-{:016x}", fnv(data));
-                std::fs::write(dir.join(&name), data).unwrap();
-                eprintln!(
-                    "shrunk input written to tests/fuzz/corpus/{name}: commit it with the fix"
-                );
+                let name = save_input("fail", data).unwrap();
+                eprintln!("shrunk input written to {name}: commit it with the fix");
             }
             panic!("fuzz_capi (seed {seed}, batch {}): {e}", batches - 1);
         }

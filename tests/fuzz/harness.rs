@@ -529,6 +529,10 @@ fn snap(sim: *const SpumeSim) -> Snap {
     }
 }
 
+/// Water particles above which a simulation leaves the run: a mutated scene may lift the budget
+/// and particles_per_cell, and millions of particles are valid but take seconds a step.
+const MAX_WATER: usize = 200_000;
+
 /// Water particles `sim` holds now.
 fn water_count(sim: *mut SpumeSim) -> usize {
     // SAFETY: plain data filled by the library.
@@ -970,9 +974,8 @@ impl Run {
         );
         if st == SPUME_OK {
             assert!(!out.is_null() && out as usize != 1);
-            // The base size of a preset is preview-sized, and a mutated scene may seed millions
-            // of particles (valid, seconds a step): keep the run fast.
-            if size.is_none() || water_count(out) > 200_000 {
+            // The base size of a preset is preview-sized: keep the run fast.
+            if size.is_none() || water_count(out) > MAX_WATER {
                 // SAFETY: a live handle.
                 unsafe { spume_sim_destroy(out) };
                 return;
@@ -1063,14 +1066,18 @@ impl Run {
         if st == SPUME_OK {
             self.tally.steps += 1;
         }
-        // A mutated scene's particles_per_cell and budget can make the reseeding fill millions of
-        // particles (valid, seconds a step): such a simulation leaves the run.
         if let (SPUME_OK, Some(i)) = (st, i) {
-            if water_count(sim) > 200_000 {
-                let s = self.slots.remove(i);
-                // SAFETY: a live handle, destroyed once.
-                unsafe { spume_sim_destroy(s.sim) };
-            }
+            self.retire_if_huge(i);
+        }
+    }
+
+    /// Destroys slot `i` if it holds more than `MAX_WATER` particles (the reseeding or a fluid
+    /// box can fill millions).
+    fn retire_if_huge(&mut self, i: usize) {
+        if water_count(self.slots[i].sim) > MAX_WATER {
+            let s = self.slots.remove(i);
+            // SAFETY: a live handle, destroyed once.
+            unsafe { spume_sim_destroy(s.sim) };
         }
     }
 
@@ -1210,12 +1217,8 @@ impl Run {
                     )
                 };
                 self.check("spume_sim_add_fluid_box", st, sim, before);
-                // A mutated scene may lift the water budget: millions of particles are valid but
-                // take seconds a step, so such a simulation leaves the run.
-                if st == SPUME_OK && water_count(sim) > 200_000 {
-                    let s = self.slots.remove(i.unwrap());
-                    // SAFETY: a live handle, destroyed once.
-                    unsafe { spume_sim_destroy(s.sim) };
+                if st == SPUME_OK {
+                    self.retire_if_huge(i.unwrap());
                 }
             }
             2 => {
