@@ -879,7 +879,8 @@ typedef struct SpumeStats {
    */
   float ms_dissolve;
   /**
-   * Foam spawns refused because max_foam_particles was reached.
+   * Foam spawns refused because one step asked for more than max_foam_particles (at the
+   * budget births replace older foam: foam_recycled).
    */
   uint32_t foam_refused;
   /**
@@ -967,6 +968,11 @@ typedef struct SpumeStats {
    * As foam_sectors, for the comparison set.
    */
   uint32_t baseline_sectors[8];
+  /**
+   * Foam removed to make room for births at max_foam_particles: those with the least
+   * lifespan left, oldest first (not counted in foam_dissolved).
+   */
+  uint32_t foam_recycled;
 } SpumeStats;
 
 /**

@@ -111,7 +111,8 @@ pub struct SoakReport {
     pub foam: Range,
     pub water_halves: [Range; 2],
     pub foam_halves: [Range; 2],
-    /// Particles not created because a budget was reached (water and foam).
+    /// Particles not created because a budget was reached (water and foam), or removed to make
+    /// room for foam births at the foam budget.
     pub refused: u64,
     /// Steps that returned an error, with the first message.
     pub errors: u64,
@@ -151,7 +152,7 @@ impl SoakReport {
         }
         if self.refused > 0 {
             f.push(format!(
-                "{} particles were refused at a budget (max_water_particles or max_foam_particles): the counts are not bounded by the scene",
+                "{} particles were refused or recycled at a budget (max_water_particles or max_foam_particles): the counts are not bounded by the scene",
                 self.refused
             ));
         }
@@ -201,7 +202,7 @@ pub fn run(
                     r.water_halves[h].add(w);
                     r.foam_halves[h].add(f);
                 }
-                r.refused += (st.water.refused + st.foam.refused) as u64;
+                r.refused += (st.water.refused + st.foam.refused + st.foam.recycled) as u64;
                 progress(i, &st);
             }
             Err(e) => {

@@ -968,6 +968,7 @@ fn stats_line(
         concat!(
             "{{\"frame\":{},\"time\":{:.6},\"steps\":{},\"wall_s\":{:.4},\"water\":{},\"foam\":{},",
             "\"foam_baseline\":{},\"by_kind\":[{},{},{},{}],\"spawned\":{},\"dissolved\":{},",
+            "\"recycled\":{},",
             "\"step_ms\":{:.3},\"water_ms\":{:.3},\"angular_ms\":{:.3},\"max_substeps\":{},",
             "\"max_pressure_iterations\":{},\"max_cfl\":{:.3},\"max_speed\":{:.4},",
             "\"metrics\":{}{}}}"
@@ -985,6 +986,7 @@ fn stats_line(
         f.by_kind[3],
         steps.iter().map(|s| s.foam.spawned as u64).sum::<u64>(),
         steps.iter().map(|s| s.foam.dissolved as u64).sum::<u64>(),
+        steps.iter().map(|s| s.foam.recycled as u64).sum::<u64>(),
         sum(&|s| s.total_ms),
         sum(&|s| s.water.timings.total_ms),
         sum(&|s| s.foam.timings.angular_ms),

@@ -99,7 +99,8 @@ pub struct SpumeStats {
     pub ms_foam_advect: f32,
     /// Dissolution.
     pub ms_dissolve: f32,
-    /// Foam spawns refused because max_foam_particles was reached.
+    /// Foam spawns refused because one step asked for more than max_foam_particles (at the
+    /// budget births replace older foam: foam_recycled).
     pub foam_refused: u32,
     /// Foam particles of each SPUME_FOAM_KIND_* after the step.
     pub foam_by_kind: [u32; 4],
@@ -148,6 +149,9 @@ pub struct SpumeStats {
     pub baseline_sector_ratio: f32,
     /// As foam_sectors, for the comparison set.
     pub baseline_sectors: [u32; 8],
+    /// Foam removed to make room for births at max_foam_particles: those with the least
+    /// lifespan left, oldest first (not counted in foam_dissolved).
+    pub foam_recycled: u32,
 }
 
 versioned!(SpumeStats, SpumeStats::default();
@@ -159,7 +163,7 @@ versioned!(SpumeStats, SpumeStats::default();
     ms_water, ms_angular, metrics_valid, foam_visible, foam_clark_evans_r, foam_slip_rms,
     foam_spread, foam_sector_ratio, foam_sectors, baseline_metrics_valid, baseline_count,
     baseline_by_kind, baseline_visible, baseline_clark_evans_r, baseline_slip_rms, baseline_spread,
-    baseline_sector_ratio, baseline_sectors);
+    baseline_sector_ratio, baseline_sectors, foam_recycled);
 versioned!(SpumeSimInfo, SpumeSimInfo::default();
     struct_size, resolution, domain_min, domain_max, cell_size, particle_radius, particle_mass,
     worker_count);
@@ -234,6 +238,7 @@ pub unsafe extern "C" fn spume_sim_get_stats(
             ms_foam_advect: st.foam.timings.advect_ms,
             ms_dissolve: st.foam.timings.dissolve_ms,
             foam_refused: st.foam.refused,
+            foam_recycled: st.foam.recycled,
             foam_by_kind: st.foam.by_kind,
             ms_water: t.total_ms,
             ms_angular: st.foam.timings.angular_ms,

@@ -1,7 +1,8 @@
 //! Dissolution (Sec. 3.2.3): each particle's lifespan drains with time and is replenished by its
 //! momentum (per unit mass, |v|) each step; below zero it is removed. Then the screen-density
 //! reduction of Kim & Lee (2021): where a map node holds more foam than `max_screen_density`, the
-//! excess (chosen by a hash of the ids) is removed.
+//! excess (chosen by a hash of the ids) is removed. At the foam budget, births take the places of
+//! the particles nearest their end (`make_room`).
 
 use super::FoamSet;
 use crate::desc::FoamParams;
@@ -60,4 +61,69 @@ pub fn dissolve(
         f.retain_mask(&keep);
     }
     (dissolved, thinned)
+}
+
+/// Makes room for `births` new particles under a budget of `max`: removes the
+/// `len + births - max` particles with the least lifespan left (the oldest, by id, among equal
+/// ones), as if they had dissolved a little early, so that foam keeps being born where the camera
+/// sees crests once the budget is reached. Returns how many were removed.
+pub fn make_room(f: &mut FoamSet, births: usize, max: usize) -> u32 {
+    let over = (f.len() + births).saturating_sub(max).min(f.len());
+    if over == 0 {
+        return 0;
+    }
+    let mut keep = vec![true; f.len()];
+    if over == f.len() {
+        keep.iter_mut().for_each(|k| *k = false);
+    } else {
+        let mut order: Vec<u32> = (0..f.len() as u32).collect();
+        // Ids are unique: the order is total, whatever the particles' order in the set.
+        order.select_nth_unstable_by(over - 1, |&a, &b| {
+            let (a, b) = (a as usize, b as usize);
+            f.life[a].total_cmp(&f.life[b]).then(f.id[a].cmp(&f.id[b]))
+        });
+        for &i in &order[..over] {
+            keep[i as usize] = false;
+        }
+    }
+    f.retain_mask(&keep);
+    over as u32
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::math::Vec3;
+
+    fn set(lives: &[f32], ids: &[u64]) -> FoamSet {
+        let n = lives.len();
+        FoamSet {
+            x: vec![Vec3::zeros(); n],
+            v: vec![Vec3::zeros(); n],
+            life: lives.to_vec(),
+            kind: vec![crate::foam::SURFACE; n],
+            label: vec![crate::foam::SURFACE; n],
+            angular_speed: vec![0.0; n],
+            spin: vec![Vec3::zeros(); n],
+            id: ids.to_vec(),
+        }
+    }
+
+    #[test]
+    fn room_is_made_from_the_particles_nearest_their_end_oldest_first() {
+        let mut f = set(&[2.0, 0.5, 6.0, 0.5, 1.0], &[10, 11, 12, 7, 13]);
+        // Budget 5, 3 births: 3 must go, the two at 0.5 s (id 7 before 11) and the one at 1 s.
+        assert_eq!(make_room(&mut f, 3, 5), 3);
+        assert_eq!(f.id, vec![10, 12]);
+        assert_eq!(f.life, vec![2.0, 6.0]);
+    }
+
+    #[test]
+    fn under_the_budget_nothing_is_removed_and_a_flood_removes_all() {
+        let mut f = set(&[1.0, 2.0], &[1, 2]);
+        assert_eq!(make_room(&mut f, 3, 5), 0);
+        assert_eq!(f.len(), 2);
+        assert_eq!(make_room(&mut f, 9, 5), 2);
+        assert!(f.is_empty());
+    }
 }

@@ -104,8 +104,10 @@ pub struct FoamTimings {
 pub struct FoamStats {
     pub count: u32,
     pub spawned: u32,
-    /// Spawns refused because max_foam_particles was reached.
+    /// Spawns refused because one step asked for more than max_foam_particles.
     pub refused: u32,
+    /// Removed to make room for births at max_foam_particles (`dissolve::make_room`).
+    pub recycled: u32,
     /// Removed by lifespan.
     pub dissolved: u32,
     /// Removed by the screen-density limit.
@@ -460,9 +462,15 @@ impl FoamStage {
             st.triangles = tris.len() as u32;
             tm.candidates_ms = ms(t0);
             let t0 = Instant::now();
-            let room = (p.max_foam_particles as usize).saturating_sub(self.set.len());
-            let (born, over) = spawn::spawn(frame, cam, &m, &tris, p, seed, self.steps, dt, room);
+            // At the budget a birth takes the place of the particle nearest its end: a step can
+            // bring at most the whole budget.
+            let max = p.max_foam_particles as usize;
+            let (born, over) = spawn::spawn(frame, cam, &m, &tris, p, seed, self.steps, dt, max);
             st.refused = u32::try_from(over).unwrap_or(u32::MAX);
+            st.recycled = dissolve::make_room(&mut self.set, born.len(), max);
+            if let Some(b) = self.baseline.as_mut() {
+                dissolve::make_room(b, born.len(), max);
+            }
             for b in born {
                 let id = self.push(b.x, b.v, b.label, p.lifetime);
                 if p.compare_baseline {

@@ -4,8 +4,9 @@
 //! `spawn_rate` dt over one particle's volume) and dt: foam per water particle, so the foam / water
 //! ratio does not depend on the grid resolution (Table 2 counts foam against water). Positions
 //! uniform in the triangle, jittered along the view ray by at most the water particle radius.
-//! Counter-based random numbers. At most `room` births a step (the foam budget left): the rest are
-//! counted, not made. Draws that land out of view are dropped; after `room` plus one per triangle
+//! Counter-based random numbers. At most `room` births a step (the whole foam budget: at the budget
+//! births replace the particles nearest their end, `dissolve::make_room`): the rest are counted,
+//! not made. Draws that land out of view are dropped; after `room` plus one per triangle
 //! of them the step spawns no more: a degenerate camera (a triangle unprojected to 1e17 m asks for
 //! 1e30 births) then costs a bounded step, not an endless one.
 

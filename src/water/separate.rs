@@ -121,3 +121,51 @@ pub fn separate(
         }
     });
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::water::particles::sort_by_cell;
+
+    /// In a pile, a particle is pushed only by the first `NEIGHBOUR_CAP` x ppc neighbours in cell
+    /// order: 600 just to its +x come first and push it to -x; 1000 just to its -x come after and
+    /// would push it to +x, past the cap. Without the cap it moves to +x.
+    #[test]
+    fn a_pile_pushes_a_particle_from_its_first_neighbours_only() {
+        let exec = Exec::new(1).unwrap();
+        let dims = Dims::new([4, 4, 4], 1.0, Vec3::zeros());
+        let ppc = 8;
+        let mut p = Particles::default();
+        let at = Vec3::new(1.5, 1.5, 1.5);
+        let mut id = 0;
+        let mut push = |p: &mut Particles, x: Vec3| {
+            p.push(x, Vec3::zeros(), id, false);
+            id += 1;
+        };
+        push(&mut p, at);
+        for _ in 0..600 {
+            push(&mut p, at + Vec3::new(0.2, 0.0, 0.0));
+        }
+        for _ in 0..1000 {
+            push(&mut p, at - Vec3::new(0.2, 0.0, 0.0));
+        }
+        // One particle in each face neighbour's centre (a cell next to an empty one is skipped).
+        for a in 0..3 {
+            for s in [-1.0f32, 1.0] {
+                let mut x = at;
+                x[a] += s;
+                push(&mut p, x);
+            }
+        }
+        assert!(600 > NEIGHBOUR_CAP * ppc as usize);
+        let idx = sort_by_cell(&exec, &dims, &mut p);
+        separate(&exec, &dims, &mut p, &idx, ppc, 1.0);
+        let me = p.id.iter().position(|&i| i == 0).unwrap();
+        // The push is capped at a quarter cell: 1.25 with the cap, 1.75 without.
+        assert!(
+            (p.x[me].x - 1.25).abs() < 1e-5,
+            "moved to x = {} from 1.5",
+            p.x[me].x
+        );
+    }
+}

@@ -215,7 +215,7 @@ class Stats(_Struct):
         ("baseline_by_kind", _u32 * 4), ("baseline_visible", _u32),
         ("baseline_clark_evans_r", _flt), ("baseline_slip_rms", _flt),
         ("baseline_spread", _flt), ("baseline_sector_ratio", _flt),
-        ("baseline_sectors", _u32 * 8),
+        ("baseline_sectors", _u32 * 8), ("foam_recycled", _u32),
     ]
 
 
@@ -286,7 +286,8 @@ _HEADER_DECLS = {
         float foam_sector_ratio; uint32_t foam_sectors[8]; uint32_t baseline_metrics_valid;
         uint32_t baseline_count; uint32_t baseline_by_kind[4]; uint32_t baseline_visible;
         float baseline_clark_evans_r; float baseline_slip_rms; float baseline_spread;
-        float baseline_sector_ratio; uint32_t baseline_sectors[8];""",
+        float baseline_sector_ratio; uint32_t baseline_sectors[8];
+        uint32_t foam_recycled;""",
     "SpumeScreenMap": """uint32_t width; uint32_t height; float spacing;""",
 }
 
