@@ -218,7 +218,8 @@ typedef struct SpumeSimDesc {
    */
   uint32_t max_water_particles;
   /**
-   * Budget of foam particles. Default 4 M.
+   * Budget of foam particles, a hard cap: at it each birth replaces the foam particle with the
+   * least lifespan left (SpumeStats.foam_recycled counts them). Default 4 M.
    */
   uint32_t max_foam_particles;
   /**

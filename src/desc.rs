@@ -86,7 +86,8 @@ pub struct SimDesc {
 /// Foam settings with the paper's Table 1 defaults.
 #[derive(Clone, Debug, PartialEq)]
 pub struct FoamParams {
-    /// Budget of foam particles; spawning stops at it. Default 4 M.
+    /// Budget of foam particles, a hard cap: at it a birth replaces the particle with the least
+    /// lifespan left (`foam::dissolve::make_room`). Default 4 M.
     pub max_foam_particles: u32,
     /// Advect foam with the water's angular momentum (Sec. 3.2); off is the paper's baseline
     /// (Kim and Lee). Default true.

@@ -33,7 +33,8 @@ pub struct SpumeSimDesc {
     pub seed: u64,
     /// Budget of water particles. Default 16 M.
     pub max_water_particles: u32,
-    /// Budget of foam particles. Default 4 M.
+    /// Budget of foam particles, a hard cap: at it each birth replaces the foam particle with the
+    /// least lifespan left (SpumeStats.foam_recycled counts them). Default 4 M.
     pub max_foam_particles: u32,
     /// Most substeps per spume_sim_step. Default 8.
     pub max_substeps: u32,
