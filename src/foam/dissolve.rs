@@ -72,20 +72,17 @@ pub fn make_room(f: &mut FoamSet, births: usize, max: usize) -> u32 {
     if over == 0 {
         return 0;
     }
-    let mut keep = vec![true; f.len()];
-    if over == f.len() {
-        keep.iter_mut().for_each(|k| *k = false);
-    } else {
-        let mut order: Vec<u32> = (0..f.len() as u32).collect();
-        // Ids are unique: the order is total, whatever the particles' order in the set.
-        order.select_nth_unstable_by(over - 1, |&a, &b| {
-            let (a, b) = (a as usize, b as usize);
-            f.life[a].total_cmp(&f.life[b]).then(f.id[a].cmp(&f.id[b]))
-        });
-        for &i in &order[..over] {
-            keep[i as usize] = false;
-        }
-    }
+    // One key per particle, (lifespan, id) in one integer: the lifespan's bits flipped so that
+    // integers order as f32::total_cmp orders the floats. Ids are unique, so the `over` smallest
+    // keys are one set whatever the particles' order.
+    let key = |i: usize| {
+        let b = f.life[i].to_bits();
+        let b = if b >> 31 == 1 { !b } else { b | 1 << 31 };
+        (u128::from(b) << 64) | u128::from(f.id[i])
+    };
+    let mut keys: Vec<u128> = (0..f.len()).map(key).collect();
+    let (_, &mut last, _) = keys.select_nth_unstable(over - 1);
+    let keep: Vec<bool> = (0..f.len()).map(|i| key(i) > last).collect();
     f.retain_mask(&keep);
     over as u32
 }
@@ -116,6 +113,14 @@ mod tests {
         assert_eq!(make_room(&mut f, 3, 5), 3);
         assert_eq!(f.id, vec![10, 12]);
         assert_eq!(f.life, vec![2.0, 6.0]);
+    }
+
+    #[test]
+    fn negative_lifespans_come_first_in_float_order() {
+        let mut f = set(&[-1.0, 0.25, -2.0, 3.0, -0.0, 0.0], &[1, 2, 3, 4, 5, 6]);
+        // -2 < -1 < -0 < 0 < 0.25 < 3, as f32::total_cmp orders them.
+        assert_eq!(make_room(&mut f, 4, 6), 4);
+        assert_eq!(f.id, vec![2, 4]);
     }
 
     #[test]
