@@ -4,9 +4,9 @@
 //! `spawn_rate` dt over one particle's volume) and dt: foam per water particle, so the foam / water
 //! ratio does not depend on the grid resolution (Table 2 counts foam against water). Positions
 //! uniform in the triangle, jittered along the view ray by at most the water particle radius.
-//! Counter-based random numbers. At most `room` births a step (the whole foam budget: at the budget
-//! births replace the particles nearest their end, `dissolve::make_room`): the rest are counted,
-//! not made. Draws that land out of view are dropped; after `room` plus one per triangle
+//! Counter-based random numbers. At most `max_foam_particles` births a step (the whole budget: at
+//! the budget births replace the particles nearest their end, `dissolve::make_room`): the rest are
+//! counted, not made. Draws that land out of view are dropped; after the budget plus one per triangle
 //! of them the step spawns no more: a degenerate camera (a triangle unprojected to 1e17 m asks for
 //! 1e30 births) then costs a bounded step, not an endless one.
 
@@ -48,8 +48,8 @@ pub fn spawn(
     seed: u64,
     step: u64,
     dt: f32,
-    room: usize,
 ) -> (Vec<Birth>, u64) {
+    let room = p.max_foam_particles as usize;
     let h = m.spacing;
     let l = if p.weber_length > 0.0 {
         p.weber_length
@@ -118,7 +118,7 @@ mod tests {
 
     /// Runs `spawn` on one triangle (the 64-pixel unit-square orthographic camera, the spinning
     /// water of the metrics tests) on a thread, failing if it has not returned after 60 s.
-    fn spawn_one(v: [[f32; 3]; 3], room: usize) -> (Vec<Birth>, u64) {
+    fn spawn_one(v: [[f32; 3]; 3], room: u32) -> (Vec<Birth>, u64) {
         let (tx, rx) = std::sync::mpsc::channel();
         std::thread::spawn(move || {
             let m = ScreenMaps {
@@ -126,8 +126,11 @@ mod tests {
                 ..Default::default()
             };
             let tris = [ScreenTriangle { v, crest: false }];
-            let p = FoamParams::default();
-            let out = spawn(&frame(), &ortho(64), &m, &tris, &p, 0, 0, 0.01, room);
+            let p = FoamParams {
+                max_foam_particles: room,
+                ..Default::default()
+            };
+            let out = spawn(&frame(), &ortho(64), &m, &tris, &p, 0, 0, 0.01);
             tx.send(out).ok();
         });
         rx.recv_timeout(Duration::from_secs(60))

@@ -533,15 +533,6 @@ fn snap(sim: *const SpumeSim) -> Snap {
 /// and particles_per_cell, and millions of particles are valid but take seconds a step.
 const MAX_WATER: usize = 200_000;
 
-/// Water particles `sim` holds now.
-fn water_count(sim: *mut SpumeSim) -> usize {
-    // SAFETY: plain data filled by the library.
-    let mut w: SpumeWaterBuffer = unsafe { std::mem::zeroed() };
-    // SAFETY: a live handle.
-    assert_eq!(unsafe { spume_sim_get_water_buffer(sim, &mut w) }, SPUME_OK);
-    w.count
-}
-
 /// Whether every water and foam value of `sim` is finite (positions, velocities, spins, lifetimes).
 fn state_is_finite(sim: *mut SpumeSim) -> bool {
     // SAFETY: plain data filled by the library.
@@ -975,7 +966,7 @@ impl Run {
         if st == SPUME_OK {
             assert!(!out.is_null() && out as usize != 1);
             // The base size of a preset is preview-sized: keep the run fast.
-            if size.is_none() || water_count(out) > MAX_WATER {
+            if size.is_none() || stats(out).water_count as usize > MAX_WATER {
                 // SAFETY: a live handle.
                 unsafe { spume_sim_destroy(out) };
                 return;
@@ -1074,7 +1065,7 @@ impl Run {
     /// Destroys slot `i` if it holds more than `MAX_WATER` particles (the reseeding or a fluid
     /// box can fill millions).
     fn retire_if_huge(&mut self, i: usize) {
-        if water_count(self.slots[i].sim) > MAX_WATER {
+        if stats(self.slots[i].sim).water_count as usize > MAX_WATER {
             let s = self.slots.remove(i);
             // SAFETY: a live handle, destroyed once.
             unsafe { spume_sim_destroy(s.sim) };
