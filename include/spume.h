@@ -567,7 +567,8 @@ typedef struct SpumeFoamBuffer {
    */
   const float *angular_speeds;
   /**
-   * Stable ids, unique over the simulation's life.
+   * Stable ids, unique over the simulation's life. The foam's order changes from step to step
+   * (sorted by grid cell): follow a particle by its id, not its index.
    */
   const uint64_t *ids;
   /**
@@ -872,7 +873,7 @@ typedef struct SpumeStats {
    */
   float ms_spawn;
   /**
-   * Foam advection per kind.
+   * Foam advection per kind (with the reordering of the foam by cell before it).
    */
   float ms_foam_advect;
   /**

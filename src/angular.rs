@@ -28,19 +28,22 @@
 //! - I_p = k m_p h^2: the paper's I = k m is in its own length units; h, the kernel support, makes
 //!   omega an angular velocity (1/s) at any scale (k = 1/30 gives d omega / dt of a few times
 //!   curl a / 2, the rotation of the fluid, exaggerated, as the paper intends).
-//! - Eq. 14-15 are taken about the foam's kernel neighbourhood (its weighted centre x_p and mean
-//!   omega_p, as Fig. 5 turns each neighbourhood about its centre), with the foam's velocity
-//!   relative to the water's field at the foam: per particle, the particles' own scatter (FLIP
-//!   noise in v_p and omega_p) times alpha made a field with sinks at the water particles, and the
-//!   foam gathered there in dots.
 //! - alpha is a rate (1/s), as Fig. 5 reads it, and the velocity Eq. 15 gives the foam (`spin`) is
 //!   carried from step to step: each step relaxes the foam's relative rotation toward omega_p.
-//! - Eq. 15 is applied to foam carried by the water; its change of velocity is capped at
-//!   `velocity_limit` times the local water speed. For foam on the surface (wave and surface foam)
-//!   it acts in the surface's tangent plane (normal: from the water neighbours' weighted centre to
-//!   the foam): the rolling the paper shows at crests moves foam along the surface, and the
-//!   component along the normal would only push surface foam under the water, where it becomes a
-//!   bubble.
+//!   Its change of velocity is capped at `velocity_limit` times the local water speed.
+//! - Foam on the surface (wave and surface foam, `Transfer::Surface`): Eq. 15's sum as printed,
+//!   over the water particles p (unnormalised), with the spin about the vertical (omega_p . up)
+//!   and the lever in the horizontal plane: sum_p W_pf (omega_p . up) up x (x_f - x_p). Each term
+//!   is a vortex about the vertical through x_p whose speed depends only on the distance, so the
+//!   sum has no divergence in the horizontal plane: it stirs the foam without gathering it. The
+//!   spin about horizontal axes (the rolling), whose lever on surface foam is the depth, moves
+//!   the foam along the surface at a speed that varies across the kernel: a compressible field
+//!   whose sinks gathered the foam (a lower Clark-Evans R in every reading that kept it), and its
+//!   vertical part pushed surface foam under, into bubbles.
+//! - Foam without a surface (the 2D Fig. 9 validation, `Transfer::Full`): Eq. 14-15 about the foam's
+//!   kernel neighbourhood (its weighted centre x_p and mean omega_p, as Fig. 5 turns each
+//!   neighbourhood about its centre), with the foam's velocity relative to the water's field at
+//!   the foam.
 
 use crate::frame::WaterFrame;
 use crate::math::Vec3;
@@ -71,10 +74,11 @@ pub fn torque(r: &Vec3, f: &Vec3) -> Vec3 {
 pub enum Transfer {
     /// Not applied (spray; the comparison set).
     None,
-    /// The whole velocity change (the 2D Fig. 9 validation, which has no surface).
+    /// The whole velocity change, about the foam's neighbourhood (the 2D Fig. 9 validation, which
+    /// has no surface).
     Full,
-    /// Its component in the surface's tangent plane (wave and surface foam).
-    Tangent,
+    /// Surface foam (wave, surface): the spin about the vertical, in the horizontal plane.
+    Surface,
 }
 
 /// The smooth SPH kernel shape of Mueller et al. 2003 ("poly6"), (1 - q^2)^3 on q = r / h
@@ -248,44 +252,62 @@ impl AngularStage {
             }
         });
         let om_norm = &om_norm;
+        // The vertical: against gravity (+y without it).
+        let g = frame.gravity.norm();
+        let up = if g > 0.0 {
+            -frame.gravity / g
+        } else {
+            Vec3::y()
+        };
         exec.chunks_mut3(spin, v, speed, CHUNK, |s, dc, vc, sc| {
             for o in 0..dc.len() {
                 let i = s + o;
                 let x = xf[i];
                 let vf = vc[o] + dc[o];
-                // The foam's water neighbourhood: weighted centre and angular velocity.
+                // The foam's water neighbourhood: its angular speed, and what the particle's
+                // transfer needs (Full: weighted centre and omega; Surface: the vortex sum
+                // sum_p W_pf (omega_p . up) (x_f - x_p)).
                 let (mut wsum, mut spd) = (0.0f32, 0.0f32);
-                let (mut xc, mut wc) = (Vec3::zeros(), Vec3::zeros());
+                let (mut xc, mut wc, mut vort) = (Vec3::zeros(), Vec3::zeros(), Vec3::zeros());
+                let (surface, full) = (apply[i] == Transfer::Surface, apply[i] == Transfer::Full);
                 grid.for_each_candidate(&x, h, |j| {
                     let j = j as usize;
-                    let w = kernel_q2((x - xw[j]).norm_squared() * inv_h2);
+                    let r = x - xw[j];
+                    let w = kernel_q2(r.norm_squared() * inv_h2);
                     if w <= 0.0 {
                         return;
                     }
                     wsum += w;
                     spd += om_norm[j] * w;
-                    xc += xw[j] * w;
-                    wc += om[j] * w;
+                    if full {
+                        xc += xw[j] * w;
+                        wc += om[j] * w;
+                    } else if surface {
+                        vort += r * (om[j].dot(&up) * w);
+                    }
                 });
                 sc[o] = if wsum > 0.0 { spd / wsum } else { 0.0 };
                 if apply[i] == Transfer::None || wsum <= 0.0 {
                     dc[o] = Vec3::zeros();
                     continue;
                 }
-                let (xc, wp) = (xc / wsum, wc / wsum);
-                // Eq. 14 about the neighbourhood's centre, the foam's velocity relative to the
-                // water's at the foam (the field that carries it), |r|^2 kept above (0.1 h)^2.
                 let u_f = frame.velocity_field.sample(&x);
-                let r = x - xc;
-                let w_pf = r.cross(&(vf - u_f)) / r.norm_squared().max(min_d2);
-                // Eq. 15, alpha as a rate.
-                let mut d = dc[o] + (wp - w_pf).cross(&r) * rate;
-                // On the surface: its tangent plane (normal r), where the neighbours' centre is
-                // off the foam by a tenth of the support or more (a surface to speak of).
-                if apply[i] == Transfer::Tangent && r.norm_squared() > 0.01 * h * h {
-                    let n = r.normalize();
-                    d -= n * n.dot(&d);
-                }
+                let d = if surface {
+                    // Eq. 15 about the vertical: the water's vortices, sum_p W_pf (omega_p . up)
+                    // up x (x_f - x_p), less the foam's own horizontal slip (Eq. 14's omega_pf
+                    // term, the rotation the foam already has), alpha as a rate; horizontal.
+                    let slip = dc[o] - up * up.dot(&dc[o]);
+                    let d = dc[o] + (up.cross(&vort) - slip) * rate;
+                    d - up * up.dot(&d)
+                } else {
+                    // Eq. 14 about the neighbourhood's centre, the foam's velocity relative to
+                    // the water's at the foam (the field that carries it), |r|^2 kept above
+                    // (0.1 h)^2; Eq. 15, alpha as a rate.
+                    let (xc, wp) = (xc / wsum, wc / wsum);
+                    let r = x - xc;
+                    let w_pf = r.cross(&(vf - u_f)) / r.norm_squared().max(min_d2);
+                    dc[o] + (wp - w_pf).cross(&r) * rate
+                };
                 // Capped relative to the water's speed at the foam.
                 let d = d.cap_magnitude(p.velocity_limit * u_f.norm());
                 dc[o] = if d.iter().all(|c| c.is_finite()) {

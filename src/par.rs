@@ -363,6 +363,29 @@ impl Drop for SetOnDrop<'_> {
     }
 }
 
+/// Reorders `v` by `perm` (new[i] = old[perm[i]]), gathering into `spare` and swapping it in: no
+/// allocation once `spare` has grown, and the old order is left in `spare`.
+pub fn permute_with<T: Copy + Send + Sync + Default>(
+    exec: &Exec,
+    v: &mut Vec<T>,
+    spare: &mut Vec<T>,
+    perm: &[u32],
+) {
+    if v.is_empty() {
+        return;
+    }
+    // Every element is written below: no serial fill first.
+    spare.resize(v.len(), T::default());
+    let src = &*v;
+    exec.chunks_mut(spare, CHUNK, |s, c| {
+        let len = c.len();
+        for (o, p) in c.iter_mut().zip(&perm[s..s + len]) {
+            *o = src[*p as usize];
+        }
+    });
+    std::mem::swap(v, spare);
+}
+
 /// Keeps the elements whose `keep` flag is set, in order (an empty vector stays empty).
 pub fn retain_mask<T: Copy>(v: &mut Vec<T>, keep: &[bool]) {
     if v.is_empty() {

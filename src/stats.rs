@@ -20,7 +20,7 @@ pub fn median(mut v: Vec<f64>) -> f64 {
 pub type Stage = (&'static str, fn(&StepStats) -> f32);
 
 /// The stages of one step, in the order they run (indented: parts of the water step).
-pub const STAGES: [Stage; 16] = [
+pub const STAGES: [Stage; 17] = [
     ("water step", |s| s.water.timings.total_ms),
     ("  sort", |s| s.water.timings.sort_ms),
     ("  transfer (P2G)", |s| s.water.timings.p2g_ms),
@@ -33,6 +33,7 @@ pub const STAGES: [Stage; 16] = [
     ("foam: curvature (Eq. 9)", |s| s.foam.timings.curvature_ms),
     ("foam: candidates", |s| s.foam.timings.candidates_ms),
     ("foam: spawn", |s| s.foam.timings.spawn_ms),
+    ("foam: sort by cell", |s| s.foam.timings.sort_ms),
     ("foam: advection", |s| s.foam.timings.advect_ms),
     ("foam: dissolution", |s| s.foam.timings.dissolve_ms),
     ("angular (Eq. 11-15)", |s| s.foam.timings.angular_ms),
@@ -40,7 +41,7 @@ pub const STAGES: [Stage; 16] = [
 ];
 
 /// The stages' names in `spume bench --json`, in the order of `STAGES`.
-pub const STAGE_KEYS: [&str; 16] = [
+pub const STAGE_KEYS: [&str; 17] = [
     "water_step",
     "sort",
     "p2g",
@@ -53,6 +54,7 @@ pub const STAGE_KEYS: [&str; 16] = [
     "foam_curvature",
     "foam_candidates",
     "foam_spawn",
+    "foam_sort",
     "foam_advection",
     "foam_dissolution",
     "angular",

@@ -91,6 +91,17 @@ fn bytes_of(sim: &Simulation) -> Vec<u8> {
     v
 }
 
+/// A payload byte changed behind a checksum made right again (that reaches the decoder).
+fn resum(b: &mut [u8]) {
+    let sum = spume::io::bin::checksum(&b[28..]);
+    b[20..28].copy_from_slice(&sum.to_le_bytes());
+}
+
+/// Where `pat` first stands in the payload of `b`.
+fn offset_of(b: &[u8], pat: &[u8]) -> Option<usize> {
+    (28..b.len() - pat.len()).find(|&k| b[k..k + pat.len()] == *pat)
+}
+
 fn load_err(bytes: &[u8]) -> spume::Error {
     match Simulation::load_from_reader(&mut &bytes[..]) {
         Ok(_) => panic!("a broken checkpoint was loaded"),
@@ -257,6 +268,34 @@ fn broken_checkpoints_are_refused_with_what_is_wrong() {
     }
 }
 
+/// A payload changed behind a checksum made right again reaches the decoder: a screen-map class
+/// other than 0, 1, 2 is refused there (CI's fuzzer found one handed back by
+/// `spume_sim_get_screen_map`).
+#[test]
+fn a_candidate_map_with_an_unknown_class_is_refused() {
+    let mut sim = busy();
+    sim.step(1.0 / 60.0).unwrap();
+    let good = bytes_of(&sim);
+    let c = &sim
+        .screen_maps()
+        .expect("the camera saw the water")
+        .candidates;
+    let mut pattern = (c.len() as u64).to_le_bytes().to_vec();
+    pattern.extend_from_slice(c);
+    let at = offset_of(&good, &pattern).expect("the candidate map is in the checkpoint") + 8;
+    let mut bad = good.clone();
+    bad[at + c.len() / 2] = 3;
+    resum(&mut bad);
+    let e = load_err(&bad);
+    assert_eq!(e.kind, ErrorKind::InvalidArgument);
+    assert!(e.message.contains("candidate map"), "{}", e.message);
+    // The same edit back to a class that exists loads.
+    bad[at + c.len() / 2] = c[c.len() / 2];
+    resum(&mut bad);
+    assert_eq!(bad, good);
+    assert!(Simulation::load_from_reader(&mut &bad[..]).is_ok());
+}
+
 /// A format-1 file (before `weber_length`, the description's last field) still loads, with the
 /// length 0 (the cell size) it meant then.
 #[test]
@@ -388,4 +427,60 @@ fn a_failed_save_leaves_no_file_behind() {
         .map(|e| e.unwrap().file_name())
         .collect();
     assert_eq!(names.len(), 2, "{names:?}");
+}
+
+/// A host-water checkpoint whose id matches repeat (two particles matched to one of the last
+/// frame, which would then share its id) is refused; so is a pending frame's. Host ids 1..=n make
+/// the tables easy to find: the saved ids, then the particle each is (u32s).
+#[test]
+fn host_water_matches_that_repeat_are_refused() {
+    let n = 300usize;
+    let x: Vec<[f32; 3]> = (0..n)
+        .map(|k| {
+            let f = |a: f32| (k as f32 * a).fract();
+            [
+                0.05 + 0.9 * f(0.618),
+                0.05 + 0.3 * f(0.73),
+                0.05 + 0.9 * f(0.414),
+            ]
+        })
+        .collect();
+    let v = vec![[0.0f32; 3]; n];
+    let ids: Vec<u64> = (1..=n as u64).collect();
+    let input = spume::WaterInput {
+        positions: &x,
+        velocities: &v,
+        ids: Some(&ids),
+        ..Default::default()
+    };
+    for pending in [false, true] {
+        let mut sim = Simulation::new(SimDesc {
+            domain_max: [1.0; 3],
+            cell_size: 0.1,
+            worker_count: 1,
+            water_source: WaterSource::Host,
+            ..Default::default()
+        })
+        .unwrap();
+        sim.set_water_particles(&input).unwrap();
+        sim.step(0.01).unwrap();
+        if pending {
+            sim.set_water_particles(&input).unwrap();
+        }
+        let good = bytes_of(&sim);
+        let mut pat = (n as u64).to_le_bytes().to_vec();
+        ids[..4]
+            .iter()
+            .for_each(|i| pat.extend_from_slice(&i.to_le_bytes()));
+        // The first table: the pending frame's matches if there is one, else the slots.
+        let at = offset_of(&good, &pat).expect("the host ids are in the checkpoint") + 8 + 8 * n;
+        assert_eq!(good[at..at + 8], (n as u64).to_le_bytes());
+        let mut bad = good.clone();
+        let second = bad[at + 12..at + 16].to_vec();
+        bad[at + 8..at + 12].copy_from_slice(&second);
+        resum(&mut bad);
+        let e = load_err(&bad);
+        assert_eq!(e.kind, ErrorKind::InvalidArgument);
+        assert!(e.message.contains("repeat"), "{}", e.message);
+    }
 }

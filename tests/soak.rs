@@ -13,12 +13,16 @@ fn spume(args: &[&str]) -> std::process::Output {
 
 #[test]
 fn a_short_soak_passes_and_prints_memory_counts_and_errors() {
-    let o = spume(&["soak", "--steps", "300"]);
+    // 1000 steps: the warm-up (half the run) ends well after the foam has filled its steady
+    // count (about step 240). With 300 it ended at step 150, mid-fill, and the growth after it put
+    // RSS 5.01% up in a local CI run; 600 gave +0.8 to +3.4% (a few pages of 9 MB), 1000 +0.9
+    // to +1.7% over six runs.
+    let o = spume(&["soak", "--steps", "1000"]);
     let out = String::from_utf8_lossy(&o.stdout);
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(0), "{out}\n{err}");
     for want in [
-        "RSS after step 150",
+        "RSS after step 500",
         "at the end",
         "water: ",
         "foam: ",

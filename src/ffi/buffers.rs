@@ -24,7 +24,8 @@ pub struct SpumeFoamBuffer {
     pub kinds: *const u32,
     /// |omega| of the water around each foam particle (rad/s).
     pub angular_speeds: *const f32,
-    /// Stable ids, unique over the simulation's life.
+    /// Stable ids, unique over the simulation's life. The foam's order changes from step to step
+    /// (sorted by grid cell): follow a particle by its id, not its index.
     pub ids: *const u64,
     /// Changes at every step: compare to know whether the data is new.
     pub generation: u64,

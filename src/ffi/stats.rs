@@ -95,7 +95,7 @@ pub struct SpumeStats {
     pub ms_candidates: f32,
     /// Spawning (Eq. 7-8).
     pub ms_spawn: f32,
-    /// Foam advection per kind.
+    /// Foam advection per kind (with the reordering of the foam by cell before it).
     pub ms_foam_advect: f32,
     /// Dissolution.
     pub ms_dissolve: f32,
@@ -235,7 +235,7 @@ pub unsafe extern "C" fn spume_sim_get_stats(
             ms_curvature: st.foam.timings.curvature_ms,
             ms_candidates: st.foam.timings.candidates_ms,
             ms_spawn: st.foam.timings.spawn_ms,
-            ms_foam_advect: st.foam.timings.advect_ms,
+            ms_foam_advect: st.foam.timings.advect_ms + st.foam.timings.sort_ms,
             ms_dissolve: st.foam.timings.dissolve_ms,
             foam_refused: st.foam.refused,
             foam_recycled: st.foam.recycled,

@@ -11,6 +11,7 @@ use crate::angular::{AngularParams, AngularStage, Transfer};
 use crate::desc::FoamParams;
 use crate::frame::WaterFrame;
 use crate::math::camera::Camera;
+use crate::math::Vec3;
 use crate::neighbors::NeighborGrid;
 use crate::par::Exec;
 use crate::screen::{self, ScreenMaps, ScreenParams};
@@ -24,7 +25,8 @@ pub const WAVE: u32 = 1;
 pub const SURFACE: u32 = 2;
 pub const BUBBLE: u32 = 3;
 
-/// Foam particles, structure of arrays.
+/// Foam particles, structure of arrays; each step reorders them by grid cell (`sort_by_cell`), so
+/// follow a particle by its `id`.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct FoamSet {
     pub x: Vec<crate::math::Vec3>,
@@ -62,6 +64,39 @@ impl FoamSet {
         f(&mut self.id, keep);
     }
 
+    /// Reorders the particles by the cell (of size `h` over [lo, hi], x fastest) they are in,
+    /// stable, so that particles near in space are near in memory: the stages' queries of the
+    /// water and its grid then reuse the cache (at 150^3 the water does not fit in it). Returns
+    /// whether the order changed.
+    pub fn sort_by_cell(&mut self, exec: &Exec, h: f32, lo: Vec3, hi: Vec3) -> bool {
+        let perm = NeighborGrid::build(exec, &self.x, h, lo, hi).items;
+        if perm.iter().enumerate().all(|(i, &j)| i == j as usize) {
+            return false;
+        }
+        let FoamSet {
+            x,
+            v,
+            life,
+            kind,
+            label,
+            angular_speed,
+            spin,
+            id,
+        } = self;
+        use crate::par::permute_with as g;
+        // One spare array per element type, reused across the fields.
+        let (mut v3, mut f, mut u, mut ids) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+        g(exec, x, &mut v3, &perm);
+        g(exec, v, &mut v3, &perm);
+        g(exec, spin, &mut v3, &perm);
+        g(exec, life, &mut f, &perm);
+        g(exec, angular_speed, &mut f, &perm);
+        g(exec, kind, &mut u, &perm);
+        g(exec, label, &mut u, &perm);
+        g(exec, id, &mut ids, &perm);
+        true
+    }
+
     /// Copies `src` into `self`, reusing the buffers.
     pub fn copy_from(&mut self, src: &FoamSet) {
         // Exhaustive: a new field must be copied here too.
@@ -97,6 +132,8 @@ pub struct FoamTimings {
     /// Eq. 11-15: torque, angular momentum, transfer to foam.
     pub angular_ms: f32,
     pub dissolve_ms: f32,
+    /// Reordering the foam by cell (`FoamSet::sort_by_cell`).
+    pub sort_ms: f32,
 }
 
 /// What the foam did in the last step.
@@ -198,6 +235,12 @@ impl FoamStage {
                     "checkpoint is corrupt: foam arrays differ in length or hold an unknown kind",
                 ));
             }
+            // A label is what the surface makes of a particle (Sec. 3.1.2): WAVE or SURFACE.
+            if s.label.iter().any(|&l| l != WAVE && l != SURFACE) {
+                return Err(crate::Error::invalid(
+                    "checkpoint is corrupt: a foam label is neither WAVE nor SURFACE",
+                ));
+            }
             if !crate::io::bin::all_unique(&s.id) {
                 return Err(crate::Error::invalid(
                     "checkpoint is corrupt: a foam particle id repeats",
@@ -236,6 +279,11 @@ impl FoamStage {
             if n.is_none() || lens.iter().any(|&l| Some(l) != n) {
                 return Err(crate::Error::invalid(
                     "checkpoint is corrupt: the screen maps do not match their size",
+                ));
+            }
+            if m.candidates.iter().any(|&c| c > 2) {
+                return Err(crate::Error::invalid(
+                    "checkpoint is corrupt: the candidate map holds a class other than 0, 1, 2",
                 ));
             }
             f.maps = Some(m);
@@ -341,6 +389,15 @@ impl FoamStage {
         let mut st = FoamStats::default();
         let mut tm = FoamTimings::default();
         let t0 = Instant::now();
+        // Both sets in the water grid's cell order (the queries below then walk the water in
+        // order instead of at random: 2x at 150^3).
+        self.set
+            .sort_by_cell(exec, frame.cell_size, frame.domain_min, frame.domain_max);
+        if let Some(b) = self.baseline.as_mut() {
+            b.sort_by_cell(exec, frame.cell_size, frame.domain_min, frame.domain_max);
+        }
+        tm.sort_ms = ms(t0);
+        let t0 = Instant::now();
         // Water indexed only around the foam (three cells: the kinds' count within one cell, the
         // angular sums within one support of water within one cell of foam).
         let mut near: Vec<&[crate::math::Vec3]> = vec![&self.set.x];
@@ -385,7 +442,7 @@ impl FoamStage {
                 .map(|&k| match k {
                     _ if !p.angular_momentum => Transfer::None,
                     SPRAY | BUBBLE => Transfer::None,
-                    _ => Transfer::Tangent,
+                    _ => Transfer::Surface,
                 })
                 .collect();
             self.angular.transfer(
@@ -522,4 +579,100 @@ fn push_into(
 /// beta = 0.1 selects radii of curvature below a tenth of the domain at any size and resolution.
 pub fn curvature_length(frame: &WaterFrame) -> f32 {
     (frame.domain_max - frame.domain_min).max() / 100.0
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sorting_by_cell_orders_the_particles_and_keeps_each_whole() {
+        let exec = Exec::new(2).unwrap();
+        let mut f = FoamSet::default();
+        for i in 0..5000u64 {
+            let u = crate::math::rng::unit3(crate::math::rng::hash4(3, 0, i, 0));
+            let x = Vec3::new(u[0], 0.5 * u[1], u[2]);
+            f.x.push(x);
+            // Every attribute derived from the position, so a particle torn apart shows.
+            f.v.push(x * 2.0);
+            f.life.push(x.x + 1.0);
+            f.kind.push((i % 4) as u32);
+            f.label.push((i % 4) as u32);
+            f.angular_speed.push(x.y);
+            f.spin.push(x * -1.0);
+            f.id.push(1000 + i);
+        }
+        let before = f.clone();
+        let (lo, hi, h) = (Vec3::zeros(), Vec3::new(1.0, 0.5, 1.0), 0.05);
+        assert!(f.sort_by_cell(&exec, h, lo, hi));
+        let grid = NeighborGrid::build(&exec, &f.x, h, lo, hi);
+        let cells: Vec<usize> = f.x.iter().map(|x| grid.cell_index(x)).collect();
+        assert!(cells.windows(2).all(|w| w[0] <= w[1]), "not in cell order");
+        for i in 0..f.len() {
+            let j = (f.id[i] - 1000) as usize;
+            assert_eq!(
+                (f.x[i], f.v[i], f.life[i], f.kind[i], f.label[i]),
+                (
+                    before.x[j],
+                    before.v[j],
+                    before.life[j],
+                    before.kind[j],
+                    before.label[j]
+                )
+            );
+            assert_eq!(
+                (f.angular_speed[i], f.spin[i]),
+                (before.angular_speed[j], before.spin[j])
+            );
+        }
+        // Stable: within a cell the earlier particle stays first.
+        for i in 1..f.len() {
+            if cells[i] == cells[i - 1] {
+                assert!(f.id[i] > f.id[i - 1]);
+            }
+        }
+        let sorted = f.clone();
+        assert!(
+            !f.sort_by_cell(&exec, h, lo, hi),
+            "a sorted set is left as it is"
+        );
+        assert_eq!(f, sorted);
+    }
+
+    /// A label or a screen-map class that the stages cannot make is refused by the decoder
+    /// (a label becomes the kind of a particle neither spray nor bubble: an unknown label would
+    /// be handed to the host as an unknown kind).
+    #[test]
+    fn decoding_refuses_unknown_labels_and_candidate_classes() {
+        let make = || {
+            let mut f = FoamStage::default();
+            f.push(Vec3::new(0.1, 0.2, 0.3), Vec3::zeros(), WAVE, 1.0);
+            f.push(Vec3::new(0.2, 0.2, 0.3), Vec3::zeros(), SURFACE, 1.0);
+            f.maps = Some(ScreenMaps {
+                nx: 2,
+                ny: 1,
+                spacing: 1.0,
+                depth: vec![1.0; 2],
+                accel: vec![0.0; 2],
+                owner: vec![0; 2],
+                curvature: vec![0.0; 2],
+                candidates: vec![0, 2],
+            });
+            f
+        };
+        let decode = |f: &FoamStage| {
+            let mut e = crate::io::bin::Enc(Vec::new());
+            f.encode(&mut e);
+            FoamStage::decode(&mut crate::io::bin::Dec::new(&e.0)).map(|_| ())
+        };
+        assert!(decode(&make()).is_ok());
+        let mut g = make();
+        g.set.label[1] = BUBBLE;
+        let e = decode(&g).unwrap_err();
+        assert!(e.message.contains("label"), "{}", e.message);
+        let mut g = make();
+        g.maps.as_mut().unwrap().candidates[0] = 3;
+        let e = decode(&g).unwrap_err();
+        assert!(e.message.contains("candidate map"), "{}", e.message);
+    }
 }

@@ -15,7 +15,7 @@ pub fn checksum(bytes: &[u8]) -> u64 {
 }
 
 /// Whether no id repeats (a checkpoint's particle ids must not: the API promises unique ids).
-pub fn all_unique(ids: &[u64]) -> bool {
+pub fn all_unique<T: Ord + Copy>(ids: &[T]) -> bool {
     let mut s = ids.to_vec();
     s.sort_unstable();
     s.windows(2).all(|w| w[0] != w[1])

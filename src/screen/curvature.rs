@@ -56,7 +56,8 @@ fn mean_curvature(
     let dd_y = 2.0 * (cy * cy * zx * zxy + cx * cx * zy * zyy + zt * zy);
     let ex = 0.5 * zx * dd_x - zxx * d;
     let ey = 0.5 * zy * dd_y - zyy * d;
-    let hv = (cy * ex + cx * ey) / (2.0 * d.powf(1.5)).max(1e-30);
+    // d^1.5 (as d sqrt(d): a powf per node and flow iteration cost 3% of a step).
+    let hv = (cy * ex + cx * ey) / (2.0 * d * d.sqrt()).max(1e-30);
     let pixel = (cx * cy).sqrt() * zeta;
     (hv, pixel)
 }

@@ -313,6 +313,15 @@ fn get_track(d: &mut Dec) -> Result<Track> {
             )))
         }
     })
+    .and_then(|t| {
+        t.validate().map_err(|e| {
+            Error::invalid(format!(
+                "checkpoint is corrupt: a scripted motion: {}",
+                e.message
+            ))
+        })?;
+        Ok(t)
+    })
 }
 
 impl Simulation {
@@ -473,6 +482,20 @@ impl Simulation {
                 "checkpoint is corrupt: data left after the last field",
             ));
         }
+        // Solids, emitters, kill boxes and fields share one id counter from 1: ids are unique and
+        // below the next one (else a new object could take a used id and a removal take two).
+        let w = &sim.water;
+        let ids: Vec<u32> = (w.solids.iter().map(|s| s.id))
+            .chain(w.emitters.iter().map(|e| e.id))
+            .chain(w.kills.iter().map(|k| k.id))
+            .chain(w.fields.iter().map(|f| f.0))
+            .collect();
+        let outside = |&i: &u32| i == 0 || i >= sim.next_object;
+        if !crate::io::bin::all_unique(&ids) || ids.iter().any(outside) {
+            return Err(Error::invalid(
+                "checkpoint is corrupt: an object id is 0, repeats or is not below the next id",
+            ));
+        }
         // The last step's figures are not saved, only where it stands.
         sim.stats.step = sim.water.steps;
         sim.stats.time = sim.water.time;
@@ -488,5 +511,81 @@ impl Simulation {
             .map_err(|e| io_err(format!("could not open {}", path.display()), e))?;
         Simulation::load_from_reader(&mut f)
             .map_err(|e| Error::new(e.kind, format!("{}: {}", path.display(), e.message)))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::math::{Isometry3, Vec3};
+    use crate::water::emitters::{EmitterDesc, EmitterShape};
+
+    /// A small sim with a solid, an emitter (given `carry`) and a spinning solid; `edit` then
+    /// changes its state behind the API's checks, and the checkpoint saved of it is loaded.
+    fn reload(edit: impl FnOnce(&mut Simulation)) -> Result<Simulation> {
+        let mut sim = Simulation::new(SimDesc {
+            domain_max: [0.5, 0.5, 0.5],
+            cell_size: 1.0 / 16.0,
+            worker_count: 1,
+            ..Default::default()
+        })
+        .unwrap();
+        let s = sim.add_solid_box([0.1; 3], [0.2; 3]).unwrap();
+        sim.add_emitter(EmitterDesc {
+            shape: EmitterShape::Sphere { radius: 0.05 },
+            transform: Isometry3::translation(0.25, 0.4, 0.25),
+            rate: 0.001,
+            ..Default::default()
+        })
+        .unwrap();
+        sim.animate_solid(
+            s,
+            Track::Spin {
+                base: Isometry3::identity(),
+                pivot: Vec3::zeros(),
+                axis: Vec3::y(),
+                rate: 1.0,
+                start: 0.0,
+            },
+        )
+        .unwrap();
+        sim.step(0.01).unwrap();
+        edit(&mut sim);
+        let mut v = Vec::new();
+        sim.save_to_writer(&mut v).unwrap();
+        Simulation::load_from_reader(&mut &v[..])
+    }
+
+    fn refused(r: Result<Simulation>, want: &str) {
+        match r {
+            Ok(_) => panic!("a checkpoint with {want} was loaded"),
+            Err(e) => assert!(e.message.contains(want), "want `{want}`: {}", e.message),
+        }
+    }
+
+    /// What the API never lets into a simulation is refused when a checkpoint holds it (a
+    /// payload changed behind a checksum made right reaches the decoder).
+    #[test]
+    fn state_the_api_refuses_is_refused_in_a_checkpoint() {
+        assert!(reload(|_| {}).is_ok());
+        refused(reload(|s| s.next_object = 1), "object id");
+        refused(reload(|s| s.water.emitters[0].id = 0), "object id");
+        refused(
+            reload(|s| s.water.emitters[0].id = s.water.solids[0].id),
+            "object id",
+        );
+        refused(
+            reload(|s| s.water.emitters[0].desc.rate = -1.0),
+            "emitter rate",
+        );
+        refused(reload(|s| s.water.emitters[0].carry = 1.5), "carried");
+        refused(
+            reload(|s| {
+                if let Track::Spin { axis, .. } = &mut s.tracks[0].1 {
+                    *axis = Vec3::zeros();
+                }
+            }),
+            "spin axis",
+        );
     }
 }

@@ -243,13 +243,20 @@ impl Flip {
                 rate: d.f32("emitter rate")?,
                 enabled: d.bool("emitter enabled")?,
             };
-            self.emitters.push(Emitter {
+            desc.validate()
+                .map_err(|e| corrupt(&format!("emitter {id}: {}", e.message)))?;
+            let e = Emitter {
                 id,
                 desc,
                 motion: get_motion(d, "emitter motion")?,
                 carry: d.f64("emitter carry")?,
                 emitted: d.u64("emitter count")?,
-            });
+            };
+            // The fraction of a particle left over from the last substep.
+            if !(0.0..1.0).contains(&e.carry) {
+                return Err(corrupt(&format!("emitter {id}'s carried fraction")));
+            }
+            self.emitters.push(e);
         }
         let nk = d.len(28, "kill boxes")?;
         self.kills = (0..nk)
@@ -283,6 +290,8 @@ impl Flip {
                 }),
                 k => return Err(corrupt(&format!("force field kind {k}"))),
             };
+            f.validate()
+                .map_err(|e| corrupt(&format!("force field {id}: {}", e.message)))?;
             self.fields.push((id, f));
         }
         let dims = self.dims;
@@ -326,9 +335,11 @@ impl Flip {
             ));
         }
         if host {
-            self.host = Some(HostState::decode(d, n)?);
+            self.host = Some(HostState::decode(d, n, &self.dims)?);
         }
         self.host_radius = d.f32("host particle radius")?;
+        super::host::check_radius(self.host_radius)
+            .map_err(|e| corrupt(&format!("the host particle radius: {}", e.message)))?;
         Ok(())
     }
 }

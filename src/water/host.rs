@@ -7,6 +7,7 @@ use super::extrapolate::extrapolate;
 use super::particles::{sort_by_cell_perm, Particles};
 use super::{transfer, Flip, WaterStats, WaterTimings};
 use crate::error::{Error, ErrorKind, Result};
+use crate::io::bin::all_unique;
 use crate::math::Vec3;
 use crate::par::{Exec, CHUNK};
 use std::collections::HashMap;
@@ -87,6 +88,58 @@ fn bad(i: usize, what: &str, v: &[f32; 3], why: &str) -> Error {
     ))
 }
 
+/// The host's particle radius: finite and >= 0 (0 = from the cell size).
+pub(crate) fn check_radius(r: f32) -> Result<()> {
+    if r.is_finite() && r >= 0.0 {
+        Ok(())
+    } else {
+        Err(Error::invalid(format!(
+            "particle_radius must be finite and >= 0 m (0 = from the cell size), got {r}"
+        )))
+    }
+}
+
+/// What a host frame must be (`set_host_water`, and a checkpoint's pending frame): a valid
+/// radius, finite positions inside the domain, finite velocities and forces.
+fn check_frame<P: Copy + Into<[f32; 3]>>(
+    dims: &super::grid::Dims,
+    radius: f32,
+    x: &[P],
+    v: &[P],
+    acc: Option<&[P]>,
+) -> Result<()> {
+    check_radius(radius)?;
+    let (lo, hi) = (dims.origin, dims.max_corner());
+    for (i, p) in x.iter().enumerate() {
+        let p: [f32; 3] = (*p).into();
+        if !p.iter().all(|c| c.is_finite()) {
+            return Err(bad(i, "position", &p, "is not finite"));
+        }
+        if (0..3).any(|a| p[a] < lo[a] || p[a] > hi[a]) {
+            return Err(bad(
+                i,
+                "position",
+                &p,
+                &format!(
+                    "is outside the domain [({}, {}, {}), ({}, {}, {})]",
+                    lo[0], lo[1], lo[2], hi[0], hi[1], hi[2]
+                ),
+            ));
+        }
+    }
+    let finite = |what: &str, s: &[P]| {
+        for (i, q) in s.iter().enumerate() {
+            let q: [f32; 3] = (*q).into();
+            if !q.iter().all(|c| c.is_finite()) {
+                return Err(bad(i, what, &q, "is not finite"));
+            }
+        }
+        Ok(())
+    };
+    finite("velocity", v)?;
+    acc.map_or(Ok(()), |a| finite("force", a))
+}
+
 impl Flip {
     /// Feeds the water's id counter and the host-water state (the pending frame, the last frame's
     /// ids) to `f`, word by word, for `Simulation::state_hash`.
@@ -163,40 +216,13 @@ impl Flip {
             ));
         }
         let r = input.particle_radius;
-        if !(r.is_finite() && r >= 0.0) {
-            return Err(Error::invalid(format!(
-                "particle_radius must be finite and >= 0 m (0 = from the cell size), got {r}"
-            )));
-        }
-        let (lo, hi) = (self.dims.origin, self.dims.max_corner());
-        for (i, p) in input.positions.iter().enumerate() {
-            if !p.iter().all(|c| c.is_finite()) {
-                return Err(bad(i, "position", p, "is not finite"));
-            }
-            if (0..3).any(|a| p[a] < lo[a] || p[a] > hi[a]) {
-                return Err(bad(
-                    i,
-                    "position",
-                    p,
-                    &format!(
-                        "is outside the domain [({}, {}, {}), ({}, {}, {})]",
-                        lo[0], lo[1], lo[2], hi[0], hi[1], hi[2]
-                    ),
-                ));
-            }
-        }
-        for (i, v) in input.velocities.iter().enumerate() {
-            if !v.iter().all(|c| c.is_finite()) {
-                return Err(bad(i, "velocity", v, "is not finite"));
-            }
-        }
-        if let Some(acc) = input.forces {
-            for (i, a) in acc.iter().enumerate() {
-                if !a.iter().all(|c| c.is_finite()) {
-                    return Err(bad(i, "force", a, "is not finite"));
-                }
-            }
-        }
+        check_frame(
+            &self.dims,
+            r,
+            input.positions,
+            input.velocities,
+            input.forces,
+        )?;
         let host = self.host.as_ref().expect("host-fed water");
         let prev = match input.ids {
             None => vec![NEW; n],
@@ -411,7 +437,11 @@ impl HostState {
 
     /// Reads what `encode` wrote; `particles` is the number of water particles of the last
     /// frame (the indices kept must point into it).
-    pub(crate) fn decode(d: &mut crate::io::bin::Dec, particles: usize) -> Result<HostState> {
+    pub(crate) fn decode(
+        d: &mut crate::io::bin::Dec,
+        particles: usize,
+        dims: &super::grid::Dims,
+    ) -> Result<HostState> {
         let corrupt = |what: &str| Error::invalid(format!("checkpoint is corrupt: {what}"));
         let in_range = |v: &[u32]| v.iter().all(|&k| k == NEW || (k as usize) < particles);
         let pending = if d.bool("host frame flag")? {
@@ -438,6 +468,13 @@ impl HostState {
             {
                 return Err(corrupt("the pending host frame's arrays do not match"));
             }
+            // A frame `set_host_water` could not have kept.
+            check_frame(dims, radius, &x, &v, acc.as_deref())
+                .map_err(|e| corrupt(&format!("the pending host frame: {}", e.message)))?;
+            // Two particles matched to one of the last frame would share its id.
+            if !host_ids.as_deref().is_none_or(all_unique) || !distinct(&prev) {
+                return Err(corrupt("the pending host frame's ids or matches repeat"));
+            }
             Some(Pending {
                 x,
                 v,
@@ -454,6 +491,9 @@ impl HostState {
         if slot.len() != host_ids.len() || slot.iter().any(|&k| k as usize >= particles) {
             return Err(corrupt("the host ids do not match the water particles"));
         }
+        if !all_unique(&host_ids) || !distinct(&slot) {
+            return Err(corrupt("the host ids or their particles repeat"));
+        }
         Ok(HostState {
             pending,
             host_ids,
@@ -461,4 +501,10 @@ impl HostState {
             frames: d.u64("host frame count")?,
         })
     }
+}
+
+/// Whether no index other than `NEW` repeats.
+fn distinct(v: &[u32]) -> bool {
+    let kept: Vec<u32> = v.iter().copied().filter(|&k| k != NEW).collect();
+    all_unique(&kept)
 }

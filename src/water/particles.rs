@@ -93,26 +93,7 @@ impl Particles {
     /// `permute`, gathering into `scratch`'s buffers and swapping them in (no allocation once
     /// the buffers have grown; the old order is left in `scratch`).
     pub fn permute_with(&mut self, exec: &Exec, perm: &[u32], scratch: &mut SortScratch) {
-        fn g<T: Copy + Send + Sync + Default>(
-            exec: &Exec,
-            v: &mut Vec<T>,
-            spare: &mut Vec<T>,
-            perm: &[u32],
-        ) {
-            if v.is_empty() {
-                return;
-            }
-            // Every element is written below: no serial fill first.
-            spare.resize(v.len(), T::default());
-            let src = &*v;
-            exec.chunks_mut(spare, CHUNK, |s, c| {
-                let len = c.len();
-                for (o, p) in c.iter_mut().zip(&perm[s..s + len]) {
-                    *o = src[*p as usize];
-                }
-            });
-            std::mem::swap(v, spare);
-        }
+        use crate::par::permute_with as g;
         let sp = &mut scratch.v3;
         g(exec, &mut self.x, sp, perm);
         g(exec, &mut self.v, sp, perm);

@@ -810,7 +810,8 @@ impl Run {
             self.mutate_desc(b, &mut d);
         }
         // Grids up to 64 M cells are valid but take seconds a step: keep accepted grids tiny
-        // (refused sizes, too small or above the limit, stay as they are).
+        // (refused sizes, too small or above the limit, stay as they are), the cell size too (a
+        // domain set back with a mutated cell of 1 mm was 31 M cells: input hang-81703e62ddd2ef9a).
         let cells: f64 = (0..3)
             .map(|a| {
                 ((d.domain_max[a] as f64 - d.domain_min[a] as f64) / d.cell_size as f64).ceil()
@@ -819,6 +820,7 @@ impl Run {
         if cells > 20_000.0 && cells <= (64u64 << 20) as f64 {
             d.domain_min = [0.0; 3];
             d.domain_max = [0.5, 0.25, 0.25];
+            d.cell_size = 1.0 / 32.0;
         }
         // Budgets up to u32::MAX are valid, and with a hostile spawn or emitter rate a sim fills
         // them: at ~100 B a particle that is hundreds of GB asked for. Keep accepted budgets small.
