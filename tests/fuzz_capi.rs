@@ -78,6 +78,7 @@ impl Watchdog {
                     t.elapsed().as_secs_f64(),
                     limit.as_secs_f64()
                 );
+                eprintln!("{}", hex_line("hanging", data));
                 std::process::exit(1);
             }
         });
@@ -92,6 +93,12 @@ impl Watchdog {
         *self.current.lock().unwrap_or_else(|e| e.into_inner()) = None;
         r
     }
+}
+
+/// The input as one line that a CI log keeps (`xxd -r -p` turns the hex back into the file).
+fn hex_line(what: &str, data: &[u8]) -> String {
+    let hex: String = data.iter().map(|b| format!("{b:02x}")).collect();
+    format!("fuzz_capi: {what} input ({} bytes, hex): {hex}", data.len())
 }
 
 /// Writes `data` to `tests/fuzz/corpus/{kind}-{hash}`, returning that path (from the root).
@@ -236,6 +243,7 @@ fn c_api_survives_random_call_sequences() {
             if let TestError::Fail(_, data) = &e {
                 let name = save_input("fail", data).unwrap();
                 eprintln!("shrunk input written to {name}: commit it with the fix");
+                eprintln!("{}", hex_line("failing", data));
             }
             panic!("fuzz_capi (seed {seed}, batch {}): {e}", batches - 1);
         }
