@@ -240,12 +240,18 @@ fn c_api_survives_random_call_sequences() {
         });
         batches += 1;
         if let Err(e) = r {
-            if let TestError::Fail(_, data) = &e {
-                let name = save_input("fail", data).unwrap();
-                eprintln!("shrunk input written to {name}: commit it with the fix");
-                eprintln!("{}", hex_line("failing", data));
-            }
-            panic!("fuzz_capi (seed {seed}, batch {}): {e}", batches - 1);
+            // The reason only: the input goes to its file and to one hex line, not to a list of
+            // hundreds of lines after it.
+            let why = match &e {
+                TestError::Fail(why, data) => {
+                    let name = save_input("fail", data).unwrap();
+                    eprintln!("shrunk input written to {name}: commit it with the fix");
+                    eprintln!("{}", hex_line("failing", data));
+                    format!("test failed: {why}")
+                }
+                TestError::Abort(why) => format!("aborted: {why}"),
+            };
+            panic!("fuzz_capi (seed {seed}, batch {}): {why}", batches - 1);
         }
         if seconds.is_none_or(|s| t0.elapsed().as_secs_f64() >= s) {
             break;

@@ -380,7 +380,11 @@ fn mutated_scene(b: &mut Bytes) -> Vec<u8> {
             4 => lines.insert(i, LINES[b.below(LINES.len())].to_string()),
             _ => {
                 let l = &mut lines[i];
-                let cut = b.below(256) * (l.len() + 1) / 256;
+                // At a character boundary: `LINES` holds multi-byte characters.
+                let mut cut = b.below(256) * (l.len() + 1) / 256;
+                while !l.is_char_boundary(cut) {
+                    cut -= 1;
+                }
                 l.truncate(cut);
             }
         }
