@@ -136,7 +136,10 @@ impl EmitterShape {
 
 impl Emitter {
     /// New particles (position, velocity) for a substep from fraction `s0` to `s1` of a step of
-    /// `dt` seconds; `particle_volume` is the volume one particle stands for.
+    /// `dt` seconds, handed to `take` in order; `particle_volume` is the volume one particle
+    /// stands for. When `take` returns false (the water budget is full) the rest of the substep's
+    /// particles are not made, and their number is returned. Each particle's random stream is its
+    /// index, so the particles that are made are the same either way.
     pub fn emit(
         &mut self,
         seed: u64,
@@ -144,9 +147,10 @@ impl Emitter {
         dt_sub: f32,
         dt: f32,
         particle_volume: f32,
-    ) -> Vec<(Vec3, Vec3)> {
+        mut take: impl FnMut(Vec3, Vec3) -> bool,
+    ) -> usize {
         if !self.desc.enabled || self.desc.rate <= 0.0 {
-            return Vec::new();
+            return 0;
         }
         let want = self.carry + (self.desc.rate as f64 * dt_sub as f64) / particle_volume as f64;
         let n = want.floor();
@@ -155,16 +159,18 @@ impl Emitter {
         let t = self.motion.at(s1);
         let (lin, ang) = self.motion.velocities(dt);
         let base_v = t.rotation * self.desc.velocity;
-        let mut out = Vec::with_capacity(n);
-        for _ in 0..n {
-            let h = hash4(seed, stream::EMIT, self.id as u64, self.emitted);
-            self.emitted += 1;
+        let first = self.emitted;
+        self.emitted += n as u64;
+        for k in 0..n {
+            let h = hash4(seed, stream::EMIT, self.id as u64, first + k as u64);
             let local = self.desc.shape.sample(unit3(h));
             let x = (t * Point3::from(local)).coords;
             let v = base_v + lin + ang.cross(&(x - t.translation.vector));
-            out.push((x, v));
+            if !take(x, v) {
+                return n - k - 1;
+            }
         }
-        out
+        0
     }
 }
 
@@ -213,7 +219,11 @@ mod tests {
         let pv = 1e-6;
         let mut total = 0;
         for _ in 0..100 {
-            let ps = e.emit(3, 1.0, 0.01, 0.01, pv);
+            let mut ps = Vec::new();
+            e.emit(3, 1.0, 0.01, 0.01, pv, |x, v| {
+                ps.push((x, v));
+                true
+            });
             for (x, v) in &ps {
                 let l = x - Vec3::new(1.0, 2.0, 3.0);
                 assert!((l.x * l.x + l.z * l.z).sqrt() <= 0.1 + 1e-5 && l.y.abs() <= 0.2 + 1e-5);
@@ -223,5 +233,46 @@ mod tests {
         }
         // 0.001 m^3/s * 1 s / 1e-6 m^3 = 1000 particles, carried fractions exact to one particle
         assert!((total as i64 - 1000).abs() <= 1, "{total}");
+    }
+
+    fn jet(rate: f32) -> Emitter {
+        Emitter {
+            id: 1,
+            desc: EmitterDesc {
+                shape: EmitterShape::Sphere { radius: 0.1 },
+                transform: Isometry3::identity(),
+                velocity: Vec3::zeros(),
+                rate,
+                enabled: true,
+            },
+            motion: Motion::fixed(Isometry3::identity()),
+            carry: 0.0,
+            emitted: 0,
+        }
+    }
+
+    /// A full budget stops the making (a fuzzed rate made 10 M particles a substep to drop, 16 s
+    /// a step), and the particles that are made are those an unstopped emitter makes.
+    #[test]
+    fn a_full_budget_stops_the_making_and_keeps_the_streams() {
+        let (mut a, mut b) = (jet(1e3), jet(1e3));
+        let mut offered = Vec::new();
+        let rest = a.emit(7, 1.0, 0.01, 0.01, 1e-6, |x, _| {
+            offered.push(x);
+            offered.len() < 10
+        });
+        // 1e3 m^3/s * 0.01 s / 1e-6 m^3: about 1e7 particles; 10 offered, the rest not made but
+        // counted (and the stream index moved past them all).
+        assert_eq!(offered.len(), 10);
+        assert!(a.emitted >= 9_999_990, "{}", a.emitted);
+        assert_eq!(offered.len() + rest, a.emitted as usize);
+        let mut all = Vec::new();
+        b.emit(7, 1.0, 0.01, 0.01, 1e-6, |x, _| {
+            all.push(x);
+            all.len() < 1000
+        });
+        assert_eq!(offered[..], all[..10]);
+        // The next substep starts where an unstopped emitter's would.
+        assert_eq!(a.emitted, b.emitted);
     }
 }

@@ -319,22 +319,26 @@ impl Flip {
             let at = SolidsAt::new(&solids, s1, dt);
             if !self.emitters.is_empty() {
                 let pv = self.particle_volume();
-                let mut new = Vec::new();
-                for e in &mut self.emitters {
-                    new.extend(e.emit(self.seed, s1, dt_s, dt, pv));
+                let mut emitters = std::mem::take(&mut self.emitters);
+                for e in &mut emitters {
+                    // Once the budget is full, the rest of the substep's particles are refused
+                    // without being made (a huge rate would otherwise make millions to drop).
+                    let rest = e.emit(self.seed, s1, dt_s, dt, pv, |x, v| {
+                        if !self.placeable(&at, &x) {
+                            return true;
+                        }
+                        if self.p.len() >= self.capacity {
+                            st.refused += 1;
+                            return false;
+                        }
+                        self.p.push(x, v, self.next_id, self.apic);
+                        self.next_id += 1;
+                        st.emitted += 1;
+                        true
+                    });
+                    st.refused = st.refused.saturating_add(rest as u32);
                 }
-                for (x, v) in new {
-                    if !self.placeable(&at, &x) {
-                        continue;
-                    }
-                    if self.p.len() >= self.capacity {
-                        st.refused += 1;
-                        continue;
-                    }
-                    self.p.push(x, v, self.next_id, self.apic);
-                    self.next_id += 1;
-                    st.emitted += 1;
-                }
+                self.emitters = emitters;
             }
             tm.sources_ms += ms(t0);
 
