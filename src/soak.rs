@@ -9,7 +9,11 @@ use crate::{EmitterDesc, EmitterShape, SimDesc, Simulation};
 
 /// Time step of the soak (s).
 pub const DT: f32 = 1.0 / 60.0;
-/// Allowed growth of resident memory from the warm-up mark to the end.
+/// Allowed growth of memory: the live heap from the warm-up mark to the end (a leak), resident
+/// memory over the second half after warm-up (still growing); resident memory from the warm-up
+/// mark when the heap is not counted. Resident memory from the warm-up mark also moves with the
+/// allocator: 8.8 -> 9.3 MB (+5.6%) from step 2000 to 20 000 at 2 workers, flat from step 6000,
+/// while the live heap went 2186 -> 2174 KB.
 pub const RSS_GROWTH: f64 = 0.05;
 /// Allowed growth of the largest particle counts from the first to the second half after
 /// warm-up (10% and 50 particles).
@@ -103,9 +107,14 @@ pub struct SoakReport {
     pub steps: u64,
     /// The step after which the baseline memory is read (min(2000, steps / 2)).
     pub warmup: u64,
-    /// Resident memory (MB) after the warm-up step and at the end.
+    /// Resident memory (MB) after the warm-up step, halfway from it to the end, and at the end.
     pub rss_warm_mb: f64,
+    pub rss_mid_mb: f64,
     pub rss_end_mb: f64,
+    /// Live heap (MB) after the warm-up step and at the end; NaN where the program's allocator
+    /// does not count it (`spume::ffi::heap::CountingAlloc`, installed by the `spume` binary).
+    pub heap_warm_mb: f64,
+    pub heap_end_mb: f64,
     /// Counts over the whole run, and over the halves after warm-up.
     pub water: Range,
     pub foam: Range,
@@ -126,17 +135,49 @@ impl SoakReport {
         self.rss_end_mb / self.rss_warm_mb - 1.0
     }
 
+    /// Relative growth of resident memory over the second half after warm-up.
+    pub fn rss_late_growth(&self) -> f64 {
+        self.rss_end_mb / self.rss_mid_mb - 1.0
+    }
+
+    /// Relative growth of the live heap from the warm-up mark to the end (NaN: not counted).
+    pub fn heap_growth(&self) -> f64 {
+        self.heap_end_mb / self.heap_warm_mb - 1.0
+    }
+
     /// Why the run fails, if it does: memory growth, counts still growing or hitting a budget,
     /// errors.
     pub fn failures(&self) -> Vec<String> {
         let mut f = Vec::new();
-        let g = self.rss_growth();
-        if g.is_nan() || g > RSS_GROWTH {
+        let grew = |g: f64| g.is_nan() || g > RSS_GROWTH;
+        let (heap, late) = (self.heap_growth(), self.rss_late_growth());
+        let mid = self.warmup + (self.steps - self.warmup) / 2;
+        if self.heap_warm_mb.is_nan() && self.heap_end_mb.is_nan() {
+            if grew(self.rss_growth()) {
+                f.push(format!(
+                    "resident memory grew {:.1}% from step {} to the end ({:.1} -> {:.1} MB; at most {:.0}%)",
+                    100.0 * self.rss_growth(),
+                    self.warmup,
+                    self.rss_warm_mb,
+                    self.rss_end_mb,
+                    100.0 * RSS_GROWTH
+                ));
+            }
+        } else if grew(heap) {
             f.push(format!(
-                "resident memory grew {:.1}% from step {} to the end ({:.1} -> {:.1} MB; at most {:.0}%)",
-                100.0 * self.rss_growth(),
+                "the live heap grew {:.1}% from step {} to the end ({:.3} -> {:.3} MB; at most {:.0}%): a leak",
+                100.0 * heap,
                 self.warmup,
-                self.rss_warm_mb,
+                self.heap_warm_mb,
+                self.heap_end_mb,
+                100.0 * RSS_GROWTH
+            ));
+        }
+        if grew(late) {
+            f.push(format!(
+                "resident memory is still growing: {:.1}% from step {mid} to the end ({:.1} -> {:.1} MB; at most {:.0}%)",
+                100.0 * late,
+                self.rss_mid_mb,
                 self.rss_end_mb,
                 100.0 * RSS_GROWTH
             ));
@@ -167,6 +208,11 @@ impl SoakReport {
     }
 }
 
+/// The live heap (MB), NaN where it is not counted.
+fn heap_mb() -> f64 {
+    crate::ffi::heap::live_bytes().map_or(f64::NAN, |b| b as f64 / (1024.0 * 1024.0))
+}
+
 /// Runs the soak for `steps` steps; `progress` is called after every step.
 pub fn run(
     steps: u64,
@@ -181,7 +227,10 @@ pub fn run(
         steps,
         warmup,
         rss_warm_mb: f64::NAN,
+        rss_mid_mb: f64::NAN,
         rss_end_mb: f64::NAN,
+        heap_warm_mb: f64::NAN,
+        heap_end_mb: f64::NAN,
         water: Range::new(),
         foam: Range::new(),
         water_halves: [Range::new(); 2],
@@ -214,9 +263,14 @@ pub fn run(
         }
         if i == warmup {
             r.rss_warm_mb = crate::stats::rss_mb();
+            r.heap_warm_mb = heap_mb();
+        }
+        if i == mid {
+            r.rss_mid_mb = crate::stats::rss_mb();
         }
     }
     r.rss_end_mb = crate::stats::rss_mb();
+    r.heap_end_mb = heap_mb();
     r.seconds = t0.elapsed().as_secs_f64();
     Ok(r)
 }

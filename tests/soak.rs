@@ -21,7 +21,10 @@ fn a_short_soak_passes_and_prints_memory_counts_and_errors() {
     let out = String::from_utf8_lossy(&o.stdout);
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(0), "{out}\n{err}");
+    // The binary counts its heap (a NaN here would mean the leak check fell back to RSS).
+    assert!(!out.contains("NaN"), "{out}");
     for want in [
+        "heap after step 500",
         "RSS after step 500",
         "at the end",
         "water: ",
@@ -54,7 +57,10 @@ fn the_report_fails_on_growth_budgets_and_errors() {
         steps: 20_000,
         warmup: 2000,
         rss_warm_mb: 100.0,
-        rss_end_mb: 104.0,
+        rss_mid_mb: 103.0,
+        rss_end_mb: 107.0,
+        heap_warm_mb: 20.0,
+        heap_end_mb: 20.9,
         water: r(2000, 3000),
         foam: r(0, 3500),
         water_halves: [r(2200, 2300), r(2200, 2310)],
@@ -64,10 +70,20 @@ fn the_report_fails_on_growth_budgets_and_errors() {
         first_error: None,
         seconds: 1.0,
     };
-    assert!(good.failures().is_empty());
+    // RSS 7% up from the warm-up passes where the heap is counted and flat (allocator arenas).
+    assert!(good.failures().is_empty(), "{:?}", good.failures());
     let mut bad = good.clone();
-    bad.rss_end_mb = 106.0;
-    assert!(bad.failures()[0].contains("resident memory grew 6.0%"));
+    bad.heap_end_mb = 21.2;
+    assert!(bad.failures()[0].contains("live heap grew 6.0%"));
+    let mut bad = good.clone();
+    bad.rss_end_mb = 109.5;
+    assert!(bad.failures()[0].contains("still growing: 6.3%"));
+    // Without a heap count, RSS from the warm-up decides.
+    let mut bad = good.clone();
+    (bad.heap_warm_mb, bad.heap_end_mb) = (f64::NAN, f64::NAN);
+    assert!(bad.failures()[0].contains("resident memory grew 7.0%"));
+    bad.rss_end_mb = 104.0;
+    assert!(bad.failures().is_empty());
     let mut bad = good.clone();
     bad.foam_halves[1].max = 4000;
     assert!(bad.failures()[0].contains("foam count is still growing"));
@@ -76,7 +92,10 @@ fn the_report_fails_on_growth_budgets_and_errors() {
     bad.errors = 1;
     bad.first_error = Some("step refused".into());
     assert_eq!(bad.failures().len(), 2);
-    let mut bad = good;
+    let mut bad = good.clone();
     bad.rss_end_mb = f64::NAN;
+    assert_eq!(bad.failures().len(), 1);
+    let mut bad = good;
+    bad.heap_end_mb = f64::NAN;
     assert_eq!(bad.failures().len(), 1);
 }

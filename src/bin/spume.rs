@@ -16,6 +16,11 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::Instant;
 
+/// Counts the live heap for `spume soak` (a leak grows it; resident memory also moves with the
+/// allocator's arenas).
+#[global_allocator]
+static HEAP: spume::ffi::heap::CountingAlloc = spume::ffi::heap::CountingAlloc;
+
 #[path = "spume/resume.rs"]
 mod resume;
 #[path = "spume/soak.rs"]

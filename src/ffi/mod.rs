@@ -31,6 +31,8 @@ mod stats;
 // Unit tests.
 #[cfg(test)]
 mod tests;
+// The heap counter of `spume soak` (no C API).
+pub mod heap;
 
 pub use self::buffers::*;
 pub use self::camera::*;

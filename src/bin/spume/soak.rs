@@ -6,10 +6,13 @@ use spume::soak::{self, Range};
 pub const SOAK_HELP: &str = "\
 soak steps a small scene (a 1 x 0.5 x 0.5 m tank at 1/16 m cells, a paddle turning at 2 rad/s,
 an emitter pouring in, a kill box as an overflow, a 160 x 120 camera; dt 1/60 s) for --steps and
-prints resident memory after step min(2000, N/2) and at the end, the water and foam counts (min
-and max) and any step errors. Exits 1 if memory grows more than 5% between the two, if the
-largest counts in the second half after warm-up exceed the first half's by more than 10% (+50),
-if a particle budget is reached, or if a step fails.";
+prints the live heap and resident memory after step min(2000, N/2) (the warm-up) and at the end,
+the water and foam counts (min and max) and any step errors. Exits 1 if the live heap grows more
+than 5% from the warm-up to the end (a leak), if resident memory grows more than 5% over the
+second half after the warm-up (still growing: resident memory also moves with the allocator's
+arenas, a few percent from the warm-up on a 9 MB process), if the largest counts in the second
+half after warm-up exceed the first half's by more than 10% (+50), if a particle budget is
+reached, or if a step fails.";
 
 #[derive(Args)]
 pub struct SoakArgs {
@@ -48,11 +51,21 @@ pub fn soak(a: SoakArgs) -> Result<i32, String> {
     })
     .map_err(|e| e.message)?;
     println!(
-        "RSS after step {}: {:.1} MB; at the end: {:.1} MB ({:+.2}%)",
+        "heap after step {}: {:.3} MB; at the end: {:.3} MB ({:+.2}%)",
+        r.warmup,
+        r.heap_warm_mb,
+        r.heap_end_mb,
+        100.0 * r.heap_growth()
+    );
+    println!(
+        "RSS after step {}: {:.1} MB; at step {}: {:.1} MB; at the end: {:.1} MB ({:+.2}% from the warm-up, {:+.2}% over the second half)",
         r.warmup,
         r.rss_warm_mb,
+        r.warmup + (r.steps - r.warmup) / 2,
+        r.rss_mid_mb,
         r.rss_end_mb,
-        100.0 * r.rss_growth()
+        100.0 * r.rss_growth(),
+        100.0 * r.rss_late_growth()
     );
     println!(
         "water: {} (after warm-up: {}, then {}); foam: {} (after warm-up: {}, then {})",
