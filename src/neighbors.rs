@@ -36,7 +36,18 @@ impl NeighborGrid {
         near: Option<(&[&[Vec3]], f32)>,
     ) -> Self {
         let ext = hi - lo;
-        let mut h = h;
+        // A cell size of 0 (a foam spacing that underflowed: a host particle_radius of 1e-45 m)
+        // never grew in the loop below (found by tests/fuzz_capi.rs, a hang): use the extent's.
+        let mut h = if h > 0.0 && h.is_finite() {
+            h
+        } else {
+            let e = ext.max() / 4096.0;
+            if e > 0.0 && e.is_finite() {
+                e
+            } else {
+                1.0
+            }
+        };
         let cells = |h: f32| {
             (0..3)
                 .map(|a| (ext[a] / h).ceil().max(1.0) as f64)
@@ -227,6 +238,28 @@ impl NeighborGrid {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A cell size of 0 or NaN (an underflowed spacing) still builds a grid, and every point
+    /// is found (the build hung on 0).
+    #[test]
+    fn a_zero_or_nan_cell_size_builds() {
+        let pts: Vec<Vec3> = (0..20)
+            .map(|i| Vec3::new(0.01 * i as f32, 0.0, 0.0))
+            .collect();
+        for h in [0.0, -1.0, f32::NAN, f32::INFINITY] {
+            let g = NeighborGrid::build(
+                &Exec::new(1).unwrap(),
+                &pts,
+                h,
+                Vec3::zeros(),
+                Vec3::repeat(1.0),
+            );
+            let mut seen = Vec::new();
+            g.for_each_candidate(&pts[5], 0.0, |j| seen.push(j));
+            assert!(seen.contains(&5), "h {h}: {seen:?}");
+            assert_eq!(g.items.len(), pts.len());
+        }
+    }
 
     #[test]
     fn marked_cells_are_those_within_reach_of_a_point() {
