@@ -135,6 +135,11 @@ impl SoakReport {
         self.rss_end_mb / self.rss_warm_mb - 1.0
     }
 
+    /// The step halfway from the warm-up mark to the end (the halves of counts and of RSS).
+    pub fn mid(&self) -> u64 {
+        self.warmup + (self.steps - self.warmup) / 2
+    }
+
     /// Relative growth of resident memory over the second half after warm-up.
     pub fn rss_late_growth(&self) -> f64 {
         self.rss_end_mb / self.rss_mid_mb - 1.0
@@ -149,39 +154,43 @@ impl SoakReport {
     /// errors.
     pub fn failures(&self) -> Vec<String> {
         let mut f = Vec::new();
-        let grew = |g: f64| g.is_nan() || g > RSS_GROWTH;
-        let (heap, late) = (self.heap_growth(), self.rss_late_growth());
-        let mid = self.warmup + (self.steps - self.warmup) / 2;
-        if self.heap_warm_mb.is_nan() && self.heap_end_mb.is_nan() {
-            if grew(self.rss_growth()) {
-                f.push(format!(
-                    "resident memory grew {:.1}% from step {} to the end ({:.1} -> {:.1} MB; at most {:.0}%)",
-                    100.0 * self.rss_growth(),
-                    self.warmup,
-                    self.rss_warm_mb,
-                    self.rss_end_mb,
+        // What grew, from which step, its two figures (MB) and their precision; None: within.
+        let check = |what: &str, from: u64, a: f64, b: f64, prec: usize| {
+            let g = b / a - 1.0;
+            (g.is_nan() || g > RSS_GROWTH).then(|| {
+                format!(
+                    "{what} {:.1}% from step {from} to the end ({a:.prec$} -> {b:.prec$} MB; at most {:.0}%)",
+                    100.0 * g,
                     100.0 * RSS_GROWTH
-                ));
-            }
-        } else if grew(heap) {
-            f.push(format!(
-                "the live heap grew {:.1}% from step {} to the end ({:.3} -> {:.3} MB; at most {:.0}%): a leak",
-                100.0 * heap,
+                )
+            })
+        };
+        let counted = !(self.heap_warm_mb.is_nan() && self.heap_end_mb.is_nan());
+        f.extend(if counted {
+            check(
+                "the live heap grew",
                 self.warmup,
                 self.heap_warm_mb,
                 self.heap_end_mb,
-                100.0 * RSS_GROWTH
-            ));
-        }
-        if grew(late) {
-            f.push(format!(
-                "resident memory is still growing: {:.1}% from step {mid} to the end ({:.1} -> {:.1} MB; at most {:.0}%)",
-                100.0 * late,
-                self.rss_mid_mb,
+                3,
+            )
+            .map(|m| m + ": a leak")
+        } else {
+            check(
+                "resident memory grew",
+                self.warmup,
+                self.rss_warm_mb,
                 self.rss_end_mb,
-                100.0 * RSS_GROWTH
-            ));
-        }
+                1,
+            )
+        });
+        f.extend(check(
+            "resident memory is still growing:",
+            self.mid(),
+            self.rss_mid_mb,
+            self.rss_end_mb,
+            1,
+        ));
         for (name, h) in [("water", self.water_halves), ("foam", self.foam_halves)] {
             let cap = (h[0].max as f64 * (1.0 + COUNT_GROWTH.0)) as u32 + COUNT_GROWTH.1;
             if h[1].max > cap {
@@ -222,7 +231,6 @@ pub fn run(
     let t0 = std::time::Instant::now();
     let mut scene = SoakScene::new(workers)?;
     let warmup = steps.min(2000).min(steps / 2).max(1);
-    let mid = warmup + (steps - warmup) / 2;
     let mut r = SoakReport {
         steps,
         warmup,
@@ -240,6 +248,7 @@ pub fn run(
         first_error: None,
         seconds: 0.0,
     };
+    let mid = r.mid();
     for i in 1..=steps {
         match scene.step() {
             Ok(st) => {

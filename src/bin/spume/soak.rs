@@ -61,7 +61,7 @@ pub fn soak(a: SoakArgs) -> Result<i32, String> {
         "RSS after step {}: {:.1} MB; at step {}: {:.1} MB; at the end: {:.1} MB ({:+.2}% from the warm-up, {:+.2}% over the second half)",
         r.warmup,
         r.rss_warm_mb,
-        r.warmup + (r.steps - r.warmup) / 2,
+        r.mid(),
         r.rss_mid_mb,
         r.rss_end_mb,
         100.0 * r.rss_growth(),
