@@ -40,6 +40,9 @@
 //!   the foam along the surface at a speed that varies across the kernel: a compressible field
 //!   whose sinks gathered the foam (a lower Clark-Evans R in every reading that kept it), and its
 //!   vertical part pushed surface foam under, into bubbles.
+//! - The neighbourhood sums of Eq. 11 and of the surface Eq. 15 run over the neighbour grid's
+//!   contiguous runs of candidates (positions in slot order), in blocks of lanes with W = 0 off
+//!   the kernel instead of a branch: the same sums in a fixed order, for any worker count.
 //! - Foam without a surface (the 2D Fig. 9 validation, `Transfer::Full`): Eq. 14-15 about the foam's
 //!   kernel neighbourhood (its weighted centre x_p and mean omega_p, as Fig. 5 turns each
 //!   neighbourhood about its centre), with the foam's velocity relative to the water's field at
@@ -47,7 +50,7 @@
 
 use crate::frame::WaterFrame;
 use crate::math::Vec3;
-use crate::neighbors::NeighborGrid;
+use crate::neighbors::{NeighborGrid, LANES};
 use crate::par::{Exec, CHUNK};
 
 /// Settings of the angular stage.
@@ -62,6 +65,10 @@ pub struct AngularParams {
     /// Largest |delta v| of Eq. 15 as a multiple of the local water speed.
     pub velocity_limit: f32,
 }
+
+/// Lanes of Eq. 11's sums: ten sums of 4 f32 fit the 16 SSE registers (8 lanes spill them).
+const UPDATE_LANES: usize = 4;
+const _: () = assert!(UPDATE_LANES <= LANES);
 
 /// Eq. 11's term: the torque about a particle of a force `f` acting at lever `r` = x_np - x_p.
 #[inline]
@@ -178,32 +185,63 @@ impl AngularStage {
                 }
             });
         }
-        // Eq. 11 and Eq. 12.
+        // Eq. 11 and Eq. 12, over the water in the grid's slot order (positions and forces
+        // gathered once), the sums kept per lane (`neighbors::LANES`): sum W, sum W f, sum W r and
+        // sum W r x f, W = 0 off the kernel and for the particle itself.
+        let [px, py, pz] = [0, 1, 2].map(|a| &grid.pos[a][..]);
+        let [fx, fy, fz] = grid.gather_xyz(exec, f);
+        let slot_ids = grid.padded_items();
         exec.chunks_mut(l, CHUNK, |s, c| {
             for (o, li) in c.iter_mut().enumerate() {
                 let i = s + o;
                 if !active(&x[i]) {
                     continue;
                 }
-                let (mut wsum, mut fsum, mut rw) = (0.0f32, Vec3::zeros(), Vec3::zeros());
-                let mut acc = Vec3::zeros();
-                grid.for_each_candidate(&x[i], h, |j| {
-                    let j = j as usize;
-                    if j == i {
-                        return;
+                let xi = x[i];
+                let me = i as u32;
+                let mut a = [[0.0f32; UPDATE_LANES]; 10];
+                grid.for_each_run(&xi, h, |s0, e| {
+                    // Local lanes (kept in registers), added to `a` once a run.
+                    let mut l = [[0.0f32; UPDATE_LANES]; 10];
+                    for q in (s0..e).step_by(UPDATE_LANES) {
+                        let b = |v: &[f32]| -> [f32; UPDATE_LANES] {
+                            v[q..q + UPDATE_LANES].try_into().unwrap()
+                        };
+                        let (bx, by, bz) = (b(px), b(py), b(pz));
+                        let (gx, gy, gz) = (b(&fx), b(&fy), b(&fz));
+                        let id: [u32; UPDATE_LANES] =
+                            slot_ids[q..q + UPDATE_LANES].try_into().unwrap();
+                        let n = e - q;
+                        for k in 0..UPDATE_LANES {
+                            let (rx, ry, rz) = (bx[k] - xi.x, by[k] - xi.y, bz[k] - xi.z);
+                            let t = (1.0 - (rx * rx + ry * ry + rz * rz) * inv_h2).max(0.0);
+                            // A product, not a branch: the lanes stay one vector operation.
+                            let w = t * t * t * ((k < n && id[k] != me) as u32 as f32);
+                            let (wx, wy, wz) = (gx[k] * w, gy[k] * w, gz[k] * w);
+                            l[0][k] += w;
+                            l[1][k] += wx;
+                            l[2][k] += wy;
+                            l[3][k] += wz;
+                            l[4][k] += rx * w;
+                            l[5][k] += ry * w;
+                            l[6][k] += rz * w;
+                            // torque(r, f) W = r x (W f)
+                            l[7][k] += ry * wz - rz * wy;
+                            l[8][k] += rz * wx - rx * wz;
+                            l[9][k] += rx * wy - ry * wx;
+                        }
                     }
-                    let r = x[j] - x[i];
-                    let w = kernel_q2(r.norm_squared() * inv_h2);
-                    if w > 0.0 {
-                        wsum += w;
-                        fsum += f[j] * w;
-                        rw += r * w;
-                        acc += torque(&r, &f[j]) * w;
+                    for (a, l) in a.iter_mut().zip(&l) {
+                        for k in 0..UPDATE_LANES {
+                            a[k] += l[k];
+                        }
                     }
                 });
+                let [wsum, f0, f1, f2, r0, r1, r2, t0, t1, t2] = a.map(|v| v.iter().sum::<f32>());
                 if wsum > 0.0 {
                     // sum W r x (f - f_mean) = sum W r x f - (sum W r) x f_mean
-                    let fmean = fsum / wsum;
+                    let fmean = Vec3::new(f0, f1, f2) / wsum;
+                    let (rw, acc) = (Vec3::new(r0, r1, r2), Vec3::new(t0, t1, t2));
                     *li += (acc - rw.cross(&fmean)) / wsum * dt;
                 }
             }
@@ -244,14 +282,6 @@ impl AngularStage {
         let (xw, om) = (frame.positions, &self.omega);
         let min_d2 = (0.1 * h) * (0.1 * h);
         let rate = (p.alpha * dt).clamp(0.0, 1.0);
-        // |omega| per water particle, once (each is read by about 20 foam neighbourhoods).
-        let mut om_norm = vec![0.0f32; om.len()];
-        exec.chunks_mut(&mut om_norm, CHUNK, |s, c| {
-            for (o, n) in c.iter_mut().enumerate() {
-                *n = om[s + o].norm();
-            }
-        });
-        let om_norm = &om_norm;
         // The vertical: against gravity (+y without it).
         let g = frame.gravity.norm();
         let up = if g > 0.0 {
@@ -259,6 +289,19 @@ impl AngularStage {
         } else {
             Vec3::y()
         };
+        // The water in the grid's slot order, with |omega| and omega . up per particle (each is
+        // read by about 20 foam neighbourhoods).
+        let [px, py, pz] = [0, 1, 2].map(|a| &grid.pos[a][..]);
+        let slot_ids = &grid.items;
+        let (mut on, mut ou) = (vec![0.0f32; px.len()], vec![0.0f32; px.len()]);
+        exec.chunks_mut2(&mut on, &mut ou, CHUNK, |s, nc, uc| {
+            for (o, (n, u)) in nc.iter_mut().zip(uc.iter_mut()).enumerate() {
+                if let Some(&j) = slot_ids.get(s + o) {
+                    let w = om[j as usize];
+                    (*n, *u) = (w.norm(), w.dot(&up));
+                }
+            }
+        });
         exec.chunks_mut3(spin, v, speed, CHUNK, |s, dc, vc, sc| {
             for o in 0..dc.len() {
                 let i = s + o;
@@ -270,22 +313,52 @@ impl AngularStage {
                 let (mut wsum, mut spd) = (0.0f32, 0.0f32);
                 let (mut xc, mut wc, mut vort) = (Vec3::zeros(), Vec3::zeros(), Vec3::zeros());
                 let (surface, full) = (apply[i] == Transfer::Surface, apply[i] == Transfer::Full);
-                grid.for_each_candidate(&x, h, |j| {
-                    let j = j as usize;
-                    let r = x - xw[j];
-                    let w = kernel_q2(r.norm_squared() * inv_h2);
-                    if w <= 0.0 {
-                        return;
+                if full {
+                    grid.for_each_candidate(&x, h, |j| {
+                        let j = j as usize;
+                        let w = kernel_q2((x - xw[j]).norm_squared() * inv_h2);
+                        if w > 0.0 {
+                            wsum += w;
+                            spd += om[j].norm() * w;
+                            xc += xw[j] * w;
+                            wc += om[j] * w;
+                        }
+                    });
+                } else {
+                    // Sums per lane (`neighbors::LANES`), W = 0 off the kernel.
+                    let mut a = [[0.0f32; LANES]; 5];
+                    grid.for_each_run(&x, h, |s0, e| {
+                        // Local lanes (kept in registers), added to `a` once a run.
+                        let mut l = [[0.0f32; LANES]; 5];
+                        for q in (s0..e).step_by(LANES) {
+                            let b =
+                                |v: &[f32]| -> [f32; LANES] { v[q..q + LANES].try_into().unwrap() };
+                            let (bx, by, bz, bn, bu) = (b(px), b(py), b(pz), b(&on), b(&ou));
+                            let n = e - q;
+                            for k in 0..LANES {
+                                let (rx, ry, rz) = (x.x - bx[k], x.y - by[k], x.z - bz[k]);
+                                let t = (1.0 - (rx * rx + ry * ry + rz * rz) * inv_h2).max(0.0);
+                                let w = t * t * t * ((k < n) as u32 as f32);
+                                let wu = bu[k] * w;
+                                l[0][k] += w;
+                                l[1][k] += bn[k] * w;
+                                l[2][k] += rx * wu;
+                                l[3][k] += ry * wu;
+                                l[4][k] += rz * wu;
+                            }
+                        }
+                        for (a, l) in a.iter_mut().zip(&l) {
+                            for k in 0..LANES {
+                                a[k] += l[k];
+                            }
+                        }
+                    });
+                    let [w0, s0, v0, v1, v2] = a.map(|v| v.iter().sum::<f32>());
+                    (wsum, spd) = (w0, s0);
+                    if surface {
+                        vort = Vec3::new(v0, v1, v2);
                     }
-                    wsum += w;
-                    spd += om_norm[j] * w;
-                    if full {
-                        xc += xw[j] * w;
-                        wc += om[j] * w;
-                    } else if surface {
-                        vort += r * (om[j].dot(&up) * w);
-                    }
-                });
+                }
                 sc[o] = if wsum > 0.0 { spd / wsum } else { 0.0 };
                 if apply[i] == Transfer::None || wsum <= 0.0 {
                     dc[o] = Vec3::zeros();
@@ -367,24 +440,17 @@ mod tests {
         // Particle radius as the solver defines it at one particle a cell of size s.
         let radius = 0.5 * 3f32.sqrt() * s;
         let (lo, hi) = (Vec3::repeat(-s), Vec3::repeat(s * n as f32));
-        let frame = WaterFrame {
-            positions: &x,
-            velocities: &zeros,
-            prev_velocities: &zeros,
-            forces: &f,
-            accelerations: &acc,
-            ids: &ids,
-            particle_mass: m,
-            particle_radius: radius,
-            cell_size: s,
-            dt: 0.01,
-            gravity: Vec3::zeros(),
-            velocity_field: &Still,
-            boundary: &Still,
-            near_surface: &[],
-            domain_min: lo,
-            domain_max: hi,
-        };
+        let frame = frame(
+            &x,
+            &f,
+            &zeros,
+            &acc,
+            &ids,
+            (m, radius, s),
+            Vec3::zeros(),
+            &Still,
+            (lo, hi),
+        );
         let p = AngularParams {
             alpha: 10.0,
             inertia_k: 1.0 / 30.0,
@@ -420,6 +486,174 @@ mod tests {
             "{along} of {}",
             inner.len()
         );
+    }
+
+    /// A frame of points `x` with forces `f`, at rest, ids 0.., in [lo, hi].
+    #[allow(clippy::too_many_arguments)]
+    fn frame<'a>(
+        x: &'a [Vec3],
+        f: &'a [Vec3],
+        zeros: &'a [Vec3],
+        acc: &'a [f32],
+        ids: &'a [u64],
+        (mass, radius, cell): (f32, f32, f32),
+        gravity: Vec3,
+        velocity_field: &'a dyn VelocityField,
+        (lo, hi): (Vec3, Vec3),
+    ) -> WaterFrame<'a> {
+        WaterFrame {
+            positions: x,
+            velocities: zeros,
+            prev_velocities: zeros,
+            forces: f,
+            accelerations: acc,
+            ids,
+            particle_mass: mass,
+            particle_radius: radius,
+            cell_size: cell,
+            dt: 0.01,
+            gravity,
+            velocity_field,
+            boundary: &Still,
+            near_surface: &[],
+            domain_min: lo,
+            domain_max: hi,
+        }
+    }
+
+    struct Wind;
+    impl VelocityField for Wind {
+        fn sample(&self, _: &Vec3) -> Vec3 {
+            Vec3::new(1e3, 0.0, 0.0)
+        }
+    }
+
+    /// Eq. 11's sums and Eq. 15's surface sums, taken in lanes over the grid's runs, against the
+    /// same sums over every pair in f64 (random points, forces and spins). Lane order changes
+    /// only the rounding of f32 sums of about 15 terms: 1e-4 of the largest value; a dropped or
+    /// doubled candidate (a run's tail, the particle itself) is an error of order 1.
+    #[test]
+    fn lane_sums_match_the_sums_over_all_pairs() {
+        let exec = Exec::new(2).unwrap();
+        let r3 = |seed: u64, i: u64| {
+            let q = unit3(hash4(seed, i, 0, 0));
+            Vec3::new(q[0], q[1], q[2])
+        };
+        let n = 3000u64;
+        let x: Vec<Vec3> = (0..n).map(|i| r3(1, i) * 0.3).collect();
+        let f: Vec<Vec3> = (0..n).map(|i| r3(2, i) * 2.0 - Vec3::repeat(1.0)).collect();
+        let om: Vec<Vec3> = (0..n)
+            .map(|i| r3(3, i) * 20.0 - Vec3::repeat(10.0))
+            .collect();
+        let xf: Vec<Vec3> = (0..500).map(|i| r3(4, i) * 0.3).collect();
+        let zeros = vec![Vec3::zeros(); x.len()];
+        let acc = vec![0.0f32; x.len()];
+        let ids: Vec<u64> = (0..n).collect();
+        let (lo, hi) = (Vec3::zeros(), Vec3::repeat(0.3));
+        let frame = frame(
+            &x,
+            &f,
+            &zeros,
+            &acc,
+            &ids,
+            (0.01, 0.01, 0.02),
+            Vec3::new(0.0, -9.81, 0.0),
+            &Wind,
+            (lo, hi),
+        );
+        let p = AngularParams {
+            alpha: 10.0,
+            inertia_k: 1.0 / 30.0,
+            support: 3.0,
+            velocity_limit: 1.0,
+        };
+        let h = AngularStage::support(&frame, &p) as f64;
+        let grid = NeighborGrid::build(&exec, &x, h as f32, lo, hi);
+        let w64 = |a: &Vec3, b: &Vec3| {
+            let d2 = (a - b).cast::<f64>().norm_squared() / (h * h);
+            if d2 < 1.0 {
+                (1.0 - d2).powi(3)
+            } else {
+                0.0
+            }
+        };
+        // Eq. 11-12.
+        let mut l = vec![Vec3::zeros(); x.len()];
+        let mut stage = AngularStage::default();
+        let foam: Vec<&[Vec3]> = vec![&x];
+        stage.update(&exec, &frame, &grid, &mut l, &foam, &p, frame.dt);
+        let mut want = vec![nalgebra::Vector3::<f64>::zeros(); x.len()];
+        for i in 0..x.len() {
+            let (mut ws, mut fs, mut rw, mut tq) = (0.0, want[i], want[i], want[i]);
+            for j in 0..x.len() {
+                let w = w64(&x[j], &x[i]);
+                if j == i || w == 0.0 {
+                    continue;
+                }
+                let (r, fj) = ((x[j] - x[i]).cast::<f64>(), f[j].cast::<f64>());
+                ws += w;
+                fs += fj * w;
+                rw += r * w;
+                tq += r.cross(&fj) * w;
+            }
+            if ws > 0.0 {
+                want[i] = (tq - rw.cross(&(fs / ws))) / ws * frame.dt as f64;
+            }
+        }
+        let scale = want.iter().map(|v| v.amax()).fold(0.0, f64::max);
+        assert!(scale > 0.0);
+        for i in 0..x.len() {
+            let e = (l[i].cast::<f64>() - want[i]).amax();
+            assert!(
+                e < 1e-4 * scale,
+                "particle {i}: {:?} vs {:?}",
+                l[i],
+                want[i]
+            );
+        }
+        // Eq. 15 on surface foam, the cap far away (the water at 1000 m/s): the spin is
+        // rate up x sum_p W (x_f - x_p) (omega_p . up), and the speed the mean |omega_p|.
+        stage.omega = om.clone();
+        let m = xf.len();
+        let (mut v, mut spin, mut speed) =
+            (vec![Vec3::zeros(); m], vec![Vec3::zeros(); m], vec![0.0; m]);
+        let apply = vec![Transfer::Surface; m];
+        stage.transfer(
+            &exec, &frame, &grid, &p, &xf, &mut v, &mut spin, &apply, &mut speed, frame.dt,
+        );
+        let up = nalgebra::Vector3::<f64>::y();
+        let rate = (p.alpha * frame.dt) as f64;
+        let mut checked = 0;
+        for k in 0..m {
+            let (mut ws, mut sp, mut vort) = (0.0, 0.0, nalgebra::Vector3::<f64>::zeros());
+            for j in 0..x.len() {
+                let w = w64(&xf[k], &x[j]);
+                if w > 0.0 {
+                    let o = om[j].cast::<f64>();
+                    ws += w;
+                    sp += o.norm() * w;
+                    vort += (xf[k] - x[j]).cast::<f64>() * (o.dot(&up) * w);
+                }
+            }
+            if ws == 0.0 {
+                assert_eq!(spin[k], Vec3::zeros());
+                continue;
+            }
+            checked += 1;
+            let ds = up.cross(&vort) * rate;
+            assert!(
+                (speed[k] as f64 - sp / ws).abs() < 1e-4 * 10.0,
+                "foam {k}: speed {} vs {}",
+                speed[k],
+                sp / ws
+            );
+            assert!(
+                (spin[k].cast::<f64>() - ds).amax() < 1e-4 * (ds.amax() + 1e-3),
+                "foam {k}: {:?} vs {ds:?}",
+                spin[k]
+            );
+        }
+        assert!(checked > 400, "{checked} foam particles with water around");
     }
 
     #[test]

@@ -5,6 +5,11 @@
 use crate::math::Vec3;
 use crate::par::{Exec, CHUNK};
 
+/// Width of the blocks in which neighbourhood sums run over a slot range (`for_each_run`): each
+/// lane keeps its own partial sums, summed at the end, so the order is fixed and the block
+/// vectorises (8 f32: two SSE registers, one AVX).
+pub const LANES: usize = 8;
+
 /// Points binned into cubic cells of size `h` over a box.
 #[derive(Clone, Debug, Default)]
 pub struct NeighborGrid {
@@ -15,6 +20,9 @@ pub struct NeighborGrid {
     start: Vec<u32>,
     /// Point indices, sorted by cell (stable).
     pub items: Vec<u32>,
+    /// The points' coordinates in slot order, one array per axis (`gather`'s padding): a run of
+    /// candidates is then contiguous in memory.
+    pub pos: [Vec<f32>; 3],
 }
 
 impl NeighborGrid {
@@ -68,6 +76,7 @@ impl NeighborGrid {
             n,
             start: vec![0; n[0] * n[1] * n[2] + 1],
             items: vec![0; points.len()],
+            pos: Default::default(),
         };
         let active = near.map(|(sets, r)| {
             let mut m = vec![false; g.start.len() - 1];
@@ -108,6 +117,7 @@ impl NeighborGrid {
             g.items[*slot as usize] = i as u32;
             *slot += 1;
         }
+        g.pos = g.gather_xyz(exec, points);
         g
     }
 
@@ -208,6 +218,17 @@ impl NeighborGrid {
     /// visits the 27 surrounding cells), in a fixed order. Distances are the caller's to test.
     #[inline]
     pub fn for_each_candidate(&self, p: &Vec3, radius: f32, mut f: impl FnMut(u32)) {
+        self.for_each_run(p, radius, |s, e| {
+            for &it in &self.items[s..e] {
+                f(it);
+            }
+        });
+    }
+
+    /// Calls `f(s, e)` for each row of cells within `radius` of `p`: the candidates are
+    /// `items[s..e]`, contiguous (a row's cells are consecutive), in `for_each_candidate`'s order.
+    #[inline]
+    pub fn for_each_run(&self, p: &Vec3, radius: f32, mut f: impl FnMut(usize, usize)) {
         let reach = self.reach(radius);
         let [i, j, k] = self.coords(p);
         for kk in k.saturating_sub(reach)..(k + reach + 1).min(self.n[2]) {
@@ -215,23 +236,65 @@ impl NeighborGrid {
                 let row = self.n[0] * (jj + self.n[1] * kk);
                 let (a, b) = (i.saturating_sub(reach), (i + reach + 1).min(self.n[0]));
                 let (s, e) = (self.start[row + a] as usize, self.start[row + b] as usize);
-                for &it in &self.items[s..e] {
-                    f(it);
+                if s < e {
+                    f(s, e);
                 }
             }
         }
     }
 
-    /// Number of points within `radius` of `p`.
-    pub fn count_within(&self, points: &[Vec3], p: &Vec3, radius: f32) -> u32 {
-        let r2 = radius * radius;
-        let mut n = 0;
-        // Branch-free: most candidates are out of range, and a mispredicted branch costs more
-        // than the add.
-        self.for_each_candidate(p, radius, |i| {
-            n += ((points[i as usize] - p).norm_squared() <= r2) as u32;
+    /// `v` in slot order (`out[q] = v[items[q]]`), padded with `LANES` defaults so that a run's
+    /// last block of `LANES` reads stay in bounds.
+    pub fn gather<T: Copy + Default + Send + Sync>(&self, exec: &Exec, v: &[T]) -> Vec<T> {
+        let mut out = vec![T::default(); self.items.len() + LANES];
+        let items = &self.items;
+        exec.chunks_mut(&mut out[..items.len()], CHUNK, |s, c| {
+            for (o, x) in c.iter_mut().enumerate() {
+                *x = v[items[s + o] as usize];
+            }
         });
-        n
+        out
+    }
+
+    /// Point coordinates in slot order, one array per axis (`gather`'s padding).
+    pub fn gather_xyz(&self, exec: &Exec, v: &[Vec3]) -> [Vec<f32>; 3] {
+        [0, 1, 2].map(|a| {
+            let mut out = vec![0.0f32; self.items.len() + LANES];
+            let items = &self.items;
+            exec.chunks_mut(&mut out[..items.len()], CHUNK, |s, c| {
+                for (o, x) in c.iter_mut().enumerate() {
+                    *x = v[items[s + o] as usize][a];
+                }
+            });
+            out
+        })
+    }
+
+    /// `items` padded with `LANES` copies of u32::MAX (`gather`'s layout).
+    pub fn padded_items(&self) -> Vec<u32> {
+        let mut out = self.items.clone();
+        out.resize(self.items.len() + LANES, u32::MAX);
+        out
+    }
+
+    /// Number of indexed points within `radius` of `p` (an integer: the same in any order).
+    pub fn count_within(&self, p: &Vec3, radius: f32) -> u32 {
+        let r2 = radius * radius;
+        let [px, py, pz] = [0, 1, 2].map(|a| &self.pos[a][..]);
+        let mut n = [0u32; LANES];
+        // In blocks of LANES with a comparison, not a branch: most candidates are out of range.
+        self.for_each_run(p, radius, |s, e| {
+            for q in (s..e).step_by(LANES) {
+                let b = |v: &[f32]| -> [f32; LANES] { v[q..q + LANES].try_into().unwrap() };
+                let (bx, by, bz) = (b(px), b(py), b(pz));
+                let m = e - q;
+                for k in 0..LANES {
+                    let (dx, dy, dz) = (bx[k] - p.x, by[k] - p.y, bz[k] - p.z);
+                    n[k] += (k < m && dx * dx + dy * dy + dz * dz <= r2) as u32;
+                }
+            }
+        });
+        n.iter().sum()
     }
 }
 
@@ -357,7 +420,7 @@ mod tests {
                 .iter()
                 .filter(|p| (*p - q).norm_squared() <= 0.01)
                 .count() as u32;
-            assert_eq!(g.count_within(&pts, q, 0.1), brute);
+            assert_eq!(g.count_within(q, 0.1), brute);
         }
     }
 }

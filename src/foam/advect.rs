@@ -169,7 +169,7 @@ pub fn classify(exec: &Exec, f: &mut FoamSet, frame: &WaterFrame, grid: &Neighbo
     let (x, label) = (&f.x, &f.label);
     exec.chunks_mut(&mut f.kind, CHUNK, |s, c| {
         for (o, k) in c.iter_mut().enumerate() {
-            let n = grid.count_within(frame.positions, &x[s + o], r);
+            let n = grid.count_within(&x[s + o], r);
             *k = if n < spray {
                 SPRAY
             } else if n > bubble {
