@@ -15,7 +15,7 @@ use super::{FoamSet, BUBBLE, SPRAY, SURFACE};
 use crate::desc::FoamParams;
 use crate::frame::WaterFrame;
 use crate::math::Vec3;
-use crate::neighbors::NeighborGrid;
+use crate::neighbors::{NeighborGrid, LANES};
 use crate::par::{Exec, CHUNK};
 
 /// Neighbour radius for the kinds: two water particle radii.
@@ -108,7 +108,6 @@ fn cohesion(exec: &Exec, f: &mut FoamSet, frame: &WaterFrame, p: &FoamParams) {
     }
     let r0 = foam_spacing(frame);
     let reach = 2.0 * r0;
-    let reach2 = reach * reach * (1.0 + 1e-4);
     let surf: Vec<u32> = (0..f.len() as u32)
         .filter(|&i| f.kind[i as usize] == SURFACE)
         .collect();
@@ -126,33 +125,7 @@ fn cohesion(exec: &Exec, f: &mut FoamSet, frame: &WaterFrame, p: &FoamParams) {
         for (o, y) in c.iter_mut().enumerate() {
             let i = s + o;
             let xi = pr[i];
-            let mut d = Vec3::zeros();
-            let mut n = 0u32;
-            grid.for_each_candidate(&xi, reach, |j| {
-                let j = j as usize;
-                if j == i {
-                    return;
-                }
-                let r = pr[j] - xi;
-                // Most candidates are beyond reach: skip them before the square root (the margin
-                // keeps every pair the exact test below would take).
-                let l2 = r.norm_squared();
-                if l2 > reach2 {
-                    return;
-                }
-                let l = l2.sqrt();
-                if l > 1e-12 && l < reach {
-                    n += 1;
-                    // Closer than r0: push apart (half the overlap each); between r0 and 2 r0: a
-                    // weak pull, zero at both ends, so the patch holds without collapsing.
-                    let w = if l < r0 {
-                        0.5 * (l - r0)
-                    } else {
-                        0.2 * (l - r0) * (reach - l) / r0
-                    };
-                    d += r * (w / l);
-                }
-            });
+            let (d, n) = spring(&grid, &xi, r0);
             let d = if n > 0 { d / (n as f32).sqrt() } else { d };
             *y = xi + (d * p.cohesion).cap_magnitude(0.5 * r0);
         }
@@ -160,6 +133,49 @@ fn cohesion(exec: &Exec, f: &mut FoamSet, frame: &WaterFrame, p: &FoamParams) {
     for (k, &i) in surf.iter().enumerate() {
         f.x[i as usize] = moved[k];
     }
+}
+
+/// The spring's pull on a point at `xi` from the points of `grid` within 2 r0 (itself, at
+/// distance 0, excluded), and how many there are. Closer than r0: push apart (half the overlap each);
+/// between r0 and 2 r0: a weak pull, zero at both ends, so the patch holds without collapsing.
+/// Summed over the grid's runs in lanes (`neighbors::LANES`), the pairs beyond reach weighted 0.
+fn spring(grid: &NeighborGrid, xi: &Vec3, r0: f32) -> (Vec3, u32) {
+    let reach = 2.0 * r0;
+    let [px, py, pz] = [0, 1, 2].map(|a| &grid.pos[a][..]);
+    let mut a = [[0.0f32; LANES]; 3];
+    let mut count = [0u32; LANES];
+    grid.for_each_run(xi, reach, |s, e| {
+        // Local lanes (kept in registers), added once a run.
+        let (mut la, mut lc) = ([[0.0f32; LANES]; 3], [0u32; LANES]);
+        for q in (s..e).step_by(LANES) {
+            let b = |v: &[f32]| -> [f32; LANES] { v[q..q + LANES].try_into().unwrap() };
+            let (bx, by, bz) = (b(px), b(py), b(pz));
+            let m = e - q;
+            for k in 0..LANES {
+                let (rx, ry, rz) = (bx[k] - xi.x, by[k] - xi.y, bz[k] - xi.z);
+                let l = (rx * rx + ry * ry + rz * rz).sqrt();
+                let take = k < m && l > 1e-12 && l < reach;
+                let w = if l < r0 {
+                    0.5 * (l - r0)
+                } else {
+                    0.2 * (l - r0) * (reach - l) / r0
+                };
+                // A product, not a branch (l is kept off 0, so w / l stays finite).
+                let c = w / l.max(1e-12) * (take as u32 as f32);
+                la[0][k] += rx * c;
+                la[1][k] += ry * c;
+                la[2][k] += rz * c;
+                lc[k] += take as u32;
+            }
+        }
+        for k in 0..LANES {
+            (a[0][k], a[1][k], a[2][k]) =
+                (a[0][k] + la[0][k], a[1][k] + la[1][k], a[2][k] + la[2][k]);
+            count[k] += lc[k];
+        }
+    });
+    let [dx, dy, dz] = a.map(|v| v.iter().sum::<f32>());
+    (Vec3::new(dx, dy, dz), count.iter().sum())
 }
 
 /// Re-classifies every particle by its number of water neighbours.
@@ -179,4 +195,53 @@ pub fn classify(exec: &Exec, f: &mut FoamSet, frame: &WaterFrame, grid: &Neighbo
             };
         }
     });
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::math::rng::{hash4, unit3};
+
+    /// The spring in lanes against the same sum over every pair in f64 (random points, some
+    /// closer than r0, some between r0 and 2 r0): the counts equal, the pulls within 1e-5 r0
+    /// (a pair pulls by at most r0 / 2; f32 sums of about 30 terms in another order); a dropped
+    /// or doubled pair is an error of order r0.
+    #[test]
+    fn the_spring_matches_the_sum_over_all_pairs() {
+        let exec = Exec::new(2).unwrap();
+        let r0 = 0.01f32;
+        let pts: Vec<Vec3> = (0..4000u64)
+            .map(|i| {
+                let q = unit3(hash4(11, i, 0, 0));
+                Vec3::new(q[0], q[1], q[2]) * 0.2
+            })
+            .collect();
+        let grid = NeighborGrid::build(&exec, &pts, 2.0 * r0, Vec3::zeros(), Vec3::repeat(0.2));
+        let (r0d, reach) = (r0 as f64, 2.0 * r0 as f64);
+        let mut seen = 0;
+        for i in (0..pts.len()).step_by(7) {
+            let (d, n) = spring(&grid, &pts[i], r0);
+            let (mut want, mut wn) = (nalgebra::Vector3::<f64>::zeros(), 0u32);
+            for (j, p) in pts.iter().enumerate() {
+                let r = (p - pts[i]).cast::<f64>();
+                let l = r.norm();
+                if j != i && l > 1e-12 && l < reach {
+                    wn += 1;
+                    let w = if l < r0d {
+                        0.5 * (l - r0d)
+                    } else {
+                        0.2 * (l - r0d) * (reach - l) / r0d
+                    };
+                    want += r * (w / l);
+                }
+            }
+            assert_eq!(n, wn, "point {i}");
+            assert!(
+                (d.cast::<f64>() - want).amax() < 1e-5 * r0d,
+                "point {i}: {d:?} vs {want:?}"
+            );
+            seen += (wn > 0) as u32;
+        }
+        assert!(seen > 400, "{seen} points with neighbours");
+    }
 }
