@@ -138,13 +138,17 @@ fn cohesion(exec: &Exec, f: &mut FoamSet, frame: &WaterFrame, p: &FoamParams) {
 /// The spring's pull on a point at `xi` from the points of `grid` within 2 r0 (itself, at
 /// distance 0, excluded), and how many there are. Closer than r0: push apart (half the overlap each);
 /// between r0 and 2 r0: a weak pull, zero at both ends, so the patch holds without collapsing.
-/// Summed over the grid's runs in lanes (`neighbors::LANES`), the pairs beyond reach weighted 0.
+/// Summed over the grid's runs in lanes (`neighbors::LANES`), the pairs beyond reach weighted 0,
+/// until `SPRING_NEIGHBOURS` are found (in slot order, to the end of a block of lanes).
 fn spring(grid: &NeighborGrid, xi: &Vec3, r0: f32) -> (Vec3, u32) {
     let reach = 2.0 * r0;
     let [px, py, pz] = [0, 1, 2].map(|a| &grid.pos[a][..]);
     let mut a = [[0.0f32; LANES]; 3];
-    let mut count = [0u32; LANES];
+    let mut seen = 0u32;
     grid.for_each_run(xi, reach, |s, e| {
+        if seen >= SPRING_NEIGHBOURS {
+            return;
+        }
         // Local lanes (kept in registers), added once a run.
         let (mut la, mut lc) = ([[0.0f32; LANES]; 3], [0u32; LANES]);
         for q in (s..e).step_by(LANES) {
@@ -167,16 +171,25 @@ fn spring(grid: &NeighborGrid, xi: &Vec3, r0: f32) -> (Vec3, u32) {
                 la[2][k] += rz * c;
                 lc[k] += take as u32;
             }
+            if seen + lc.iter().sum::<u32>() >= SPRING_NEIGHBOURS {
+                break;
+            }
         }
         for k in 0..LANES {
             (a[0][k], a[1][k], a[2][k]) =
                 (a[0][k] + la[0][k], a[1][k] + la[1][k], a[2][k] + la[2][k]);
-            count[k] += lc[k];
         }
+        seen += lc.iter().sum::<u32>();
     });
     let [dx, dy, dz] = a.map(|v| v.iter().sum::<f32>());
-    (Vec3::new(dx, dy, dz), count.iter().sum())
+    (Vec3::new(dx, dy, dz), seen)
 }
+
+/// Neighbours the spring takes at most: about twice a full sphere of 2 r0 at the rest spacing
+/// r0 (33). Foam is passive and can pile up far above that (a fuzzed attractor gathered 99 k
+/// surface foam particles in a 6 cm box: every spring sum visited all of them, 10 s a call);
+/// the spring is then saturated anyway (its sum over sqrt(n), capped at r0 / 2).
+const SPRING_NEIGHBOURS: u32 = 64;
 
 /// Re-classifies every particle by its number of water neighbours.
 pub fn classify(exec: &Exec, f: &mut FoamSet, frame: &WaterFrame, grid: &NeighborGrid) {
@@ -243,5 +256,26 @@ mod tests {
             seen += (wn > 0) as u32;
         }
         assert!(seen > 400, "{seen} points with neighbours");
+    }
+
+    /// Foam piled far above its rest density (20 000 points within 2 r0 of each other): each
+    /// spring sum stops at SPRING_NEIGHBOURS (to the end of a block of lanes) and stays finite.
+    #[test]
+    fn the_spring_takes_a_bounded_number_of_neighbours() {
+        let exec = Exec::new(1).unwrap();
+        let r0 = 0.01f32;
+        let pts: Vec<Vec3> = (0..20_000u64)
+            .map(|i| {
+                let q = unit3(hash4(12, i, 0, 0));
+                Vec3::new(q[0], q[1], q[2]) * r0
+            })
+            .collect();
+        let grid = NeighborGrid::build(&exec, &pts, 2.0 * r0, Vec3::zeros(), Vec3::repeat(r0));
+        for p in pts.iter().step_by(997) {
+            let (d, n) = spring(&grid, p, r0);
+            let cap = SPRING_NEIGHBOURS as usize;
+            assert!((cap..cap + LANES).contains(&(n as usize)), "{n} neighbours");
+            assert!(d.iter().all(|c| c.is_finite()), "{d:?}");
+        }
     }
 }
