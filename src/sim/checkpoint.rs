@@ -483,7 +483,9 @@ impl Simulation {
             ));
         }
         // Solids, emitters, kill boxes and fields share one id counter from 1: ids are unique and
-        // below the next one (else a new object could take a used id and a removal take two).
+        // below the next one (else a new object could take a used id and a removal take two), and
+        // the next is at least 1 with no objects too (a fuzzed 0 gave the next solid id 0, and
+        // the simulation's own checkpoint was then refused).
         let w = &sim.water;
         let ids: Vec<u32> = (w.solids.iter().map(|s| s.id))
             .chain(w.emitters.iter().map(|e| e.id))
@@ -491,7 +493,7 @@ impl Simulation {
             .chain(w.fields.iter().map(|f| f.0))
             .collect();
         let outside = |&i: &u32| i == 0 || i >= sim.next_object;
-        if !crate::io::bin::all_unique(&ids) || ids.iter().any(outside) {
+        if sim.next_object == 0 || !crate::io::bin::all_unique(&ids) || ids.iter().any(outside) {
             return Err(Error::invalid(
                 "checkpoint is corrupt: an object id is 0, repeats or is not below the next id",
             ));
@@ -569,6 +571,19 @@ mod tests {
     fn state_the_api_refuses_is_refused_in_a_checkpoint() {
         assert!(reload(|_| {}).is_ok());
         refused(reload(|s| s.next_object = 1), "object id");
+        let none = |s: &mut Simulation| {
+            s.water.solids.clear();
+            s.water.emitters.clear();
+            s.tracks.clear();
+        };
+        assert!(reload(none).is_ok());
+        refused(
+            reload(|s| {
+                none(s);
+                s.next_object = 0
+            }),
+            "object id",
+        );
         refused(reload(|s| s.water.emitters[0].id = 0), "object id");
         refused(
             reload(|s| s.water.emitters[0].id = s.water.solids[0].id),
