@@ -190,7 +190,7 @@ impl AngularStage {
         // sum W r x f, W = 0 off the kernel and for the particle itself.
         let [px, py, pz] = [0, 1, 2].map(|a| &grid.pos[a][..]);
         let [fx, fy, fz] = grid.gather_xyz(exec, f);
-        let slot_ids = grid.padded_items();
+        let slot_ids = grid.gather_by(exec, |j| j as u32);
         exec.chunks_mut(l, CHUNK, |s, c| {
             for (o, li) in c.iter_mut().enumerate() {
                 let i = s + o;
@@ -292,16 +292,8 @@ impl AngularStage {
         // The water in the grid's slot order, with |omega| and omega . up per particle (each is
         // read by about 20 foam neighbourhoods).
         let [px, py, pz] = [0, 1, 2].map(|a| &grid.pos[a][..]);
-        let slot_ids = &grid.items;
-        let (mut on, mut ou) = (vec![0.0f32; px.len()], vec![0.0f32; px.len()]);
-        exec.chunks_mut2(&mut on, &mut ou, CHUNK, |s, nc, uc| {
-            for (o, (n, u)) in nc.iter_mut().zip(uc.iter_mut()).enumerate() {
-                if let Some(&j) = slot_ids.get(s + o) {
-                    let w = om[j as usize];
-                    (*n, *u) = (w.norm(), w.dot(&up));
-                }
-            }
-        });
+        let on = grid.gather_by(exec, |j| om[j].norm());
+        let ou = grid.gather_by(exec, |j| om[j].dot(&up));
         exec.chunks_mut3(spin, v, speed, CHUNK, |s, dc, vc, sc| {
             for o in 0..dc.len() {
                 let i = s + o;

@@ -43,6 +43,26 @@ impl NeighborGrid {
         hi: Vec3,
         near: Option<(&[&[Vec3]], f32)>,
     ) -> Self {
+        let mut g = Self::bin(exec, points, h, lo, hi, near);
+        g.pos = g.gather_xyz(exec, points);
+        g
+    }
+
+    /// The points' indices sorted by cell (stable; `build`'s `items`), without the positions
+    /// the queries read: for reordering a set by cell.
+    pub fn order(exec: &Exec, points: &[Vec3], h: f32, lo: Vec3, hi: Vec3) -> Vec<u32> {
+        Self::bin(exec, points, h, lo, hi, None).items
+    }
+
+    /// The index alone (`pos` left empty).
+    fn bin(
+        exec: &Exec,
+        points: &[Vec3],
+        h: f32,
+        lo: Vec3,
+        hi: Vec3,
+        near: Option<(&[&[Vec3]], f32)>,
+    ) -> Self {
         let ext = hi - lo;
         // A cell size of 0 (a foam spacing that underflowed: a host particle_radius of 1e-45 m)
         // never grew in the loop below (found by tests/fuzz_capi.rs, a hang): use the extent's.
@@ -117,7 +137,6 @@ impl NeighborGrid {
             g.items[*slot as usize] = i as u32;
             *slot += 1;
         }
-        g.pos = g.gather_xyz(exec, points);
         g
     }
 
@@ -243,38 +262,26 @@ impl NeighborGrid {
         }
     }
 
-    /// `v` in slot order (`out[q] = v[items[q]]`), padded with `LANES` defaults so that a run's
-    /// last block of `LANES` reads stay in bounds.
-    pub fn gather<T: Copy + Default + Send + Sync>(&self, exec: &Exec, v: &[T]) -> Vec<T> {
+    /// `f(point index)` in slot order (`out[q] = f(items[q])`), padded with `LANES` defaults so
+    /// that a run's last block of `LANES` reads stays in bounds (those lanes are masked out).
+    pub fn gather_by<T: Copy + Default + Send>(
+        &self,
+        exec: &Exec,
+        f: impl Fn(usize) -> T + Sync,
+    ) -> Vec<T> {
         let mut out = vec![T::default(); self.items.len() + LANES];
         let items = &self.items;
         exec.chunks_mut(&mut out[..items.len()], CHUNK, |s, c| {
             for (o, x) in c.iter_mut().enumerate() {
-                *x = v[items[s + o] as usize];
+                *x = f(items[s + o] as usize);
             }
         });
         out
     }
 
-    /// Point coordinates in slot order, one array per axis (`gather`'s padding).
+    /// Coordinates in slot order, one array per axis (`gather_by`'s padding).
     pub fn gather_xyz(&self, exec: &Exec, v: &[Vec3]) -> [Vec<f32>; 3] {
-        [0, 1, 2].map(|a| {
-            let mut out = vec![0.0f32; self.items.len() + LANES];
-            let items = &self.items;
-            exec.chunks_mut(&mut out[..items.len()], CHUNK, |s, c| {
-                for (o, x) in c.iter_mut().enumerate() {
-                    *x = v[items[s + o] as usize][a];
-                }
-            });
-            out
-        })
-    }
-
-    /// `items` padded with `LANES` copies of u32::MAX (`gather`'s layout).
-    pub fn padded_items(&self) -> Vec<u32> {
-        let mut out = self.items.clone();
-        out.resize(self.items.len() + LANES, u32::MAX);
-        out
+        [0, 1, 2].map(|a| self.gather_by(exec, |j| v[j][a]))
     }
 
     /// Number of indexed points within `radius` of `p` (an integer: the same in any order).

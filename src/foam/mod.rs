@@ -69,7 +69,7 @@ impl FoamSet {
     /// water and its grid then reuse the cache (at 150^3 the water does not fit in it). Returns
     /// whether the order changed.
     pub fn sort_by_cell(&mut self, exec: &Exec, h: f32, lo: Vec3, hi: Vec3) -> bool {
-        let perm = NeighborGrid::build(exec, &self.x, h, lo, hi).items;
+        let perm = NeighborGrid::order(exec, &self.x, h, lo, hi);
         if perm.iter().enumerate().all(|(i, &j)| i == j as usize) {
             return false;
         }
