@@ -52,6 +52,7 @@ use crate::frame::WaterFrame;
 use crate::math::Vec3;
 use crate::neighbors::{NeighborGrid, LANES};
 use crate::par::{Exec, CHUNK};
+use multiversion::multiversion;
 
 /// Settings of the angular stage.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -188,9 +189,13 @@ impl AngularStage {
         // Eq. 11 and Eq. 12, over the water in the grid's slot order (positions and forces
         // gathered once), the sums kept per lane (`neighbors::LANES`): sum W, sum W f, sum W r and
         // sum W r x f, W = 0 off the kernel and for the particle itself.
-        let [px, py, pz] = [0, 1, 2].map(|a| &grid.pos[a][..]);
         let [fx, fy, fz] = grid.gather_xyz(exec, f);
-        let slot_ids = grid.gather_by(exec, |j| j as u32);
+        let ids_in_slots = grid.gather_by(exec, |j| j as u32);
+        let slots = TorqueSlots {
+            grid,
+            f: [&fx, &fy, &fz],
+            ids: &ids_in_slots,
+        };
         exec.chunks_mut(l, CHUNK, |s, c| {
             for (o, li) in c.iter_mut().enumerate() {
                 let i = s + o;
@@ -198,46 +203,8 @@ impl AngularStage {
                     continue;
                 }
                 let xi = x[i];
-                let me = i as u32;
-                let mut a = [[0.0f32; UPDATE_LANES]; 10];
-                grid.for_each_run(&xi, h, |s0, e| {
-                    // Local lanes (kept in registers), added to `a` once a run.
-                    let mut l = [[0.0f32; UPDATE_LANES]; 10];
-                    for q in (s0..e).step_by(UPDATE_LANES) {
-                        let b = |v: &[f32]| -> [f32; UPDATE_LANES] {
-                            v[q..q + UPDATE_LANES].try_into().unwrap()
-                        };
-                        let (bx, by, bz) = (b(px), b(py), b(pz));
-                        let (gx, gy, gz) = (b(&fx), b(&fy), b(&fz));
-                        let id: [u32; UPDATE_LANES] =
-                            slot_ids[q..q + UPDATE_LANES].try_into().unwrap();
-                        let n = e - q;
-                        for k in 0..UPDATE_LANES {
-                            let (rx, ry, rz) = (bx[k] - xi.x, by[k] - xi.y, bz[k] - xi.z);
-                            let t = (1.0 - (rx * rx + ry * ry + rz * rz) * inv_h2).max(0.0);
-                            // A product, not a branch: the lanes stay one vector operation.
-                            let w = t * t * t * ((k < n && id[k] != me) as u32 as f32);
-                            let (wx, wy, wz) = (gx[k] * w, gy[k] * w, gz[k] * w);
-                            l[0][k] += w;
-                            l[1][k] += wx;
-                            l[2][k] += wy;
-                            l[3][k] += wz;
-                            l[4][k] += rx * w;
-                            l[5][k] += ry * w;
-                            l[6][k] += rz * w;
-                            // torque(r, f) W = r x (W f)
-                            l[7][k] += ry * wz - rz * wy;
-                            l[8][k] += rz * wx - rx * wz;
-                            l[9][k] += rx * wy - ry * wx;
-                        }
-                    }
-                    for (a, l) in a.iter_mut().zip(&l) {
-                        for k in 0..UPDATE_LANES {
-                            a[k] += l[k];
-                        }
-                    }
-                });
-                let [wsum, f0, f1, f2, r0, r1, r2, t0, t1, t2] = a.map(|v| v.iter().sum::<f32>());
+                let [wsum, f0, f1, f2, r0, r1, r2, t0, t1, t2] =
+                    torque_sums(&slots, &xi, i as u32, h, inv_h2);
                 if wsum > 0.0 {
                     // sum W r x (f - f_mean) = sum W r x f - (sum W r) x f_mean
                     let fmean = Vec3::new(f0, f1, f2) / wsum;
@@ -291,9 +258,13 @@ impl AngularStage {
         };
         // The water in the grid's slot order, with |omega| and omega . up per particle (each is
         // read by about 20 foam neighbourhoods).
-        let [px, py, pz] = [0, 1, 2].map(|a| &grid.pos[a][..]);
         let on = grid.gather_by(exec, |j| om[j].norm());
         let ou = grid.gather_by(exec, |j| om[j].dot(&up));
+        let slots = VortexSlots {
+            grid,
+            speed: &on,
+            up: &ou,
+        };
         exec.chunks_mut3(spin, v, speed, CHUNK, |s, dc, vc, sc| {
             for o in 0..dc.len() {
                 let i = s + o;
@@ -317,35 +288,7 @@ impl AngularStage {
                         }
                     });
                 } else {
-                    // Sums per lane (`neighbors::LANES`), W = 0 off the kernel.
-                    let mut a = [[0.0f32; LANES]; 5];
-                    grid.for_each_run(&x, h, |s0, e| {
-                        // Local lanes (kept in registers), added to `a` once a run.
-                        let mut l = [[0.0f32; LANES]; 5];
-                        for q in (s0..e).step_by(LANES) {
-                            let b =
-                                |v: &[f32]| -> [f32; LANES] { v[q..q + LANES].try_into().unwrap() };
-                            let (bx, by, bz, bn, bu) = (b(px), b(py), b(pz), b(&on), b(&ou));
-                            let n = e - q;
-                            for k in 0..LANES {
-                                let (rx, ry, rz) = (x.x - bx[k], x.y - by[k], x.z - bz[k]);
-                                let t = (1.0 - (rx * rx + ry * ry + rz * rz) * inv_h2).max(0.0);
-                                let w = t * t * t * ((k < n) as u32 as f32);
-                                let wu = bu[k] * w;
-                                l[0][k] += w;
-                                l[1][k] += bn[k] * w;
-                                l[2][k] += rx * wu;
-                                l[3][k] += ry * wu;
-                                l[4][k] += rz * wu;
-                            }
-                        }
-                        for (a, l) in a.iter_mut().zip(&l) {
-                            for k in 0..LANES {
-                                a[k] += l[k];
-                            }
-                        }
-                    });
-                    let [w0, s0, v0, v1, v2] = a.map(|v| v.iter().sum::<f32>());
+                    let [w0, s0, v0, v1, v2] = vortex_sums(&slots, &x, h, inv_h2);
                     (wsum, spd) = (w0, s0);
                     if surface {
                         vort = Vec3::new(v0, v1, v2);
@@ -384,6 +327,126 @@ impl AngularStage {
             }
         });
     }
+}
+
+/// The water in the neighbour grid's slot order, as Eq. 11's sums read it: positions (the
+/// grid's), forces per axis and the particles' indices (to leave a particle out of its own sum).
+struct TorqueSlots<'a> {
+    grid: &'a NeighborGrid,
+    f: [&'a [f32]; 3],
+    ids: &'a [u32],
+}
+
+/// Eq. 11's sums for particle `me` at `xi`: [sum W, sum W f, sum W r, sum W r x f] (1 + 3 x 3),
+/// W = 0 off the kernel and for `me`, in lanes of `UPDATE_LANES` over the grid's runs. Compiled
+/// for AVX2 too (`crate::simd`): the same operations in the same order, the same bits.
+#[multiversion(targets("x86_64+avx2+fma"))]
+fn torque_sums_wide(s: &TorqueSlots, xi: &Vec3, me: u32, h: f32, inv_h2: f32) -> [f32; 10] {
+    torque_sums_body(s, xi, me, h, inv_h2)
+}
+
+fn torque_sums(s: &TorqueSlots, xi: &Vec3, me: u32, h: f32, inv_h2: f32) -> [f32; 10] {
+    if crate::simd::baseline() {
+        return torque_sums_body(s, xi, me, h, inv_h2);
+    }
+    torque_sums_wide(s, xi, me, h, inv_h2)
+}
+
+#[inline(always)]
+fn torque_sums_body(s: &TorqueSlots, xi: &Vec3, me: u32, h: f32, inv_h2: f32) -> [f32; 10] {
+    let [px, py, pz] = [0, 1, 2].map(|a| &s.grid.pos[a][..]);
+    let [fx, fy, fz] = s.f;
+    let mut a = [[0.0f32; UPDATE_LANES]; 10];
+    for (s0, e) in s.grid.runs(xi, h) {
+        // Local lanes (kept in registers), added to `a` once a run.
+        let mut l = [[0.0f32; UPDATE_LANES]; 10];
+        for q in (s0..e).step_by(UPDATE_LANES) {
+            let b =
+                |v: &[f32]| -> [f32; UPDATE_LANES] { v[q..q + UPDATE_LANES].try_into().unwrap() };
+            let (bx, by, bz) = (b(px), b(py), b(pz));
+            let (gx, gy, gz) = (b(fx), b(fy), b(fz));
+            let id: [u32; UPDATE_LANES] = s.ids[q..q + UPDATE_LANES].try_into().unwrap();
+            let n = e - q;
+            for k in 0..UPDATE_LANES {
+                let (rx, ry, rz) = (bx[k] - xi.x, by[k] - xi.y, bz[k] - xi.z);
+                let t = (1.0 - (rx * rx + ry * ry + rz * rz) * inv_h2).max(0.0);
+                // A product, not a branch: the lanes stay one vector operation.
+                let w = t * t * t * ((k < n && id[k] != me) as u32 as f32);
+                let (wx, wy, wz) = (gx[k] * w, gy[k] * w, gz[k] * w);
+                l[0][k] += w;
+                l[1][k] += wx;
+                l[2][k] += wy;
+                l[3][k] += wz;
+                l[4][k] += rx * w;
+                l[5][k] += ry * w;
+                l[6][k] += rz * w;
+                // torque(r, f) W = r x (W f)
+                l[7][k] += ry * wz - rz * wy;
+                l[8][k] += rz * wx - rx * wz;
+                l[9][k] += rx * wy - ry * wx;
+            }
+        }
+        for (a, l) in a.iter_mut().zip(&l) {
+            for k in 0..UPDATE_LANES {
+                a[k] += l[k];
+            }
+        }
+    }
+    a.map(|v| v.iter().sum::<f32>())
+}
+
+/// The water in slot order as the surface Eq. 15 reads it: positions (the grid's), |omega| and
+/// omega . up.
+struct VortexSlots<'a> {
+    grid: &'a NeighborGrid,
+    speed: &'a [f32],
+    up: &'a [f32],
+}
+
+/// The surface Eq. 15's sums for foam at `x`: [sum W, sum W |omega|, sum W (omega . up) (x - x_p)],
+/// W = 0 off the kernel, in lanes of `LANES` over the grid's runs (and for AVX2, as `torque_sums`).
+#[multiversion(targets("x86_64+avx2+fma"))]
+fn vortex_sums_wide(s: &VortexSlots, x: &Vec3, h: f32, inv_h2: f32) -> [f32; 5] {
+    vortex_sums_body(s, x, h, inv_h2)
+}
+
+fn vortex_sums(s: &VortexSlots, x: &Vec3, h: f32, inv_h2: f32) -> [f32; 5] {
+    if crate::simd::baseline() {
+        return vortex_sums_body(s, x, h, inv_h2);
+    }
+    vortex_sums_wide(s, x, h, inv_h2)
+}
+
+#[inline(always)]
+fn vortex_sums_body(s: &VortexSlots, x: &Vec3, h: f32, inv_h2: f32) -> [f32; 5] {
+    let [px, py, pz] = [0, 1, 2].map(|a| &s.grid.pos[a][..]);
+    let mut a = [[0.0f32; LANES]; 5];
+    for (s0, e) in s.grid.runs(x, h) {
+        // Local lanes (kept in registers), added to `a` once a run.
+        let mut l = [[0.0f32; LANES]; 5];
+        for q in (s0..e).step_by(LANES) {
+            let b = |v: &[f32]| -> [f32; LANES] { v[q..q + LANES].try_into().unwrap() };
+            let (bx, by, bz, bn, bu) = (b(px), b(py), b(pz), b(s.speed), b(s.up));
+            let n = e - q;
+            for k in 0..LANES {
+                let (rx, ry, rz) = (x.x - bx[k], x.y - by[k], x.z - bz[k]);
+                let t = (1.0 - (rx * rx + ry * ry + rz * rz) * inv_h2).max(0.0);
+                let w = t * t * t * ((k < n) as u32 as f32);
+                let wu = bu[k] * w;
+                l[0][k] += w;
+                l[1][k] += bn[k] * w;
+                l[2][k] += rx * wu;
+                l[3][k] += ry * wu;
+                l[4][k] += rz * wu;
+            }
+        }
+        for (a, l) in a.iter_mut().zip(&l) {
+            for k in 0..LANES {
+                a[k] += l[k];
+            }
+        }
+    }
+    a.map(|v| v.iter().sum::<f32>())
 }
 
 #[cfg(test)]
@@ -646,6 +709,55 @@ mod tests {
             );
         }
         assert!(checked > 400, "{checked} foam particles with water around");
+    }
+
+    /// On a CPU with AVX2 + FMA (`crate::simd`) the sums run their AVX2 build; the `_body`
+    /// calls here are compiled for baseline x86-64. The same bits: no tolerance.
+    #[test]
+    fn the_avx2_build_of_the_sums_gives_the_baseline_bits() {
+        let exec = Exec::new(2).unwrap();
+        let r3 = |seed: u64, i: u64| {
+            let q = unit3(hash4(seed, i, 0, 0));
+            Vec3::new(q[0], q[1], q[2])
+        };
+        let n = 3000u64;
+        let x: Vec<Vec3> = (0..n).map(|i| r3(5, i) * 0.3).collect();
+        let f: Vec<Vec3> = (0..n).map(|i| r3(6, i) * 2.0 - Vec3::repeat(1.0)).collect();
+        let om: Vec<Vec3> = (0..n)
+            .map(|i| r3(7, i) * 20.0 - Vec3::repeat(10.0))
+            .collect();
+        let h = 0.03f32;
+        let inv_h2 = 1.0 / (h * h);
+        let grid = NeighborGrid::build(&exec, &x, h, Vec3::zeros(), Vec3::repeat(0.3));
+        let [fx, fy, fz] = grid.gather_xyz(&exec, &f);
+        let ids = grid.gather_by(&exec, |j| j as u32);
+        let t = TorqueSlots {
+            grid: &grid,
+            f: [&fx, &fy, &fz],
+            ids: &ids,
+        };
+        let on = grid.gather_by(&exec, |j| om[j].norm());
+        let ou = grid.gather_by(&exec, |j| om[j].y);
+        let v = VortexSlots {
+            grid: &grid,
+            speed: &on,
+            up: &ou,
+        };
+        let bits = |a: &[f32]| a.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+        let mut with_neighbours = 0;
+        for i in 0..n as usize {
+            let a = torque_sums_wide(&t, &x[i], i as u32, h, inv_h2);
+            let b = torque_sums_body(&t, &x[i], i as u32, h, inv_h2);
+            assert_eq!(bits(&a), bits(&b), "Eq. 11 at particle {i}: {a:?} vs {b:?}");
+            let xf = r3(8, i as u64) * 0.3;
+            let (a, b) = (
+                vortex_sums(&v, &xf, h, inv_h2),
+                vortex_sums_body(&v, &xf, h, inv_h2),
+            );
+            assert_eq!(bits(&a), bits(&b), "Eq. 15 at foam {i}: {a:?} vs {b:?}");
+            with_neighbours += (a[0] > 0.0) as u32;
+        }
+        assert!(with_neighbours > 1000, "{with_neighbours} with neighbours");
     }
 
     #[test]

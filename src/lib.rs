@@ -35,6 +35,7 @@ pub mod render;
 pub mod scene;
 pub mod screen;
 pub mod sim;
+pub mod simd;
 pub mod soak;
 pub mod stats;
 pub mod validation;

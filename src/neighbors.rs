@@ -4,6 +4,7 @@
 
 use crate::math::Vec3;
 use crate::par::{Exec, CHUNK};
+use multiversion::multiversion;
 
 /// Width of the blocks in which neighbourhood sums run over a slot range (`for_each_run`): each
 /// lane keeps its own partial sums, summed at the end, so the order is fixed and the block
@@ -142,7 +143,7 @@ impl NeighborGrid {
 
     /// Cells a window of `radius` reaches either side, at least 1; a window wider than the grid
     /// covers all of it (which also keeps `i + reach` from overflowing).
-    #[inline]
+    #[inline(always)]
     fn reach(&self, radius: f32) -> usize {
         let widest = self.n.iter().copied().max().unwrap_or(1);
         ((radius * self.inv_h).ceil().max(1.0) as usize).min(widest)
@@ -203,7 +204,7 @@ impl NeighborGrid {
         });
     }
 
-    #[inline]
+    #[inline(always)]
     fn coords(&self, p: &Vec3) -> [usize; 3] {
         let g = (p - self.origin) * self.inv_h;
         [0, 1, 2].map(|a| (g[a].max(0.0) as usize).min(self.n[a] - 1))
@@ -244,21 +245,30 @@ impl NeighborGrid {
         });
     }
 
-    /// Calls `f(s, e)` for each row of cells within `radius` of `p`: the candidates are
-    /// `items[s..e]`, contiguous (a row's cells are consecutive), in `for_each_candidate`'s order.
+    /// Calls `f(s, e)` for each of `runs(p, radius)`.
     #[inline]
     pub fn for_each_run(&self, p: &Vec3, radius: f32, mut f: impl FnMut(usize, usize)) {
+        for (s, e) in self.runs(p, radius) {
+            f(s, e);
+        }
+    }
+
+    /// The rows of cells within `radius` of `p` as slot ranges `(s, e)`: the candidates are
+    /// `items[s..e]`, contiguous (a row's cells are consecutive), in `for_each_candidate`'s order.
+    /// An iterator rather than a callback, so that a kernel compiled for AVX2 (`crate::simd`)
+    /// keeps the loop body (and its lanes, in registers) inside itself.
+    #[inline(always)]
+    pub fn runs(&self, p: &Vec3, radius: f32) -> Runs<'_> {
         let reach = self.reach(radius);
         let [i, j, k] = self.coords(p);
-        for kk in k.saturating_sub(reach)..(k + reach + 1).min(self.n[2]) {
-            for jj in j.saturating_sub(reach)..(j + reach + 1).min(self.n[1]) {
-                let row = self.n[0] * (jj + self.n[1] * kk);
-                let (a, b) = (i.saturating_sub(reach), (i + reach + 1).min(self.n[0]));
-                let (s, e) = (self.start[row + a] as usize, self.start[row + b] as usize);
-                if s < e {
-                    f(s, e);
-                }
-            }
+        let (j0, j1) = (j.saturating_sub(reach), (j + reach + 1).min(self.n[1]));
+        let (k0, k1) = (k.saturating_sub(reach), (k + reach + 1).min(self.n[2]));
+        Runs {
+            start: &self.start,
+            n: [self.n[0], self.n[1]],
+            x: (i.saturating_sub(reach), (i + reach + 1).min(self.n[0])),
+            j: (j0, j0, j1),
+            k: (k0, if j0 < j1 { k1 } else { k0 }),
         }
     }
 
@@ -286,22 +296,70 @@ impl NeighborGrid {
 
     /// Number of indexed points within `radius` of `p` (an integer: the same in any order).
     pub fn count_within(&self, p: &Vec3, radius: f32) -> u32 {
-        let r2 = radius * radius;
-        let [px, py, pz] = [0, 1, 2].map(|a| &self.pos[a][..]);
-        let mut n = [0u32; LANES];
-        // In blocks of LANES with a comparison, not a branch: most candidates are out of range.
-        self.for_each_run(p, radius, |s, e| {
-            for q in (s..e).step_by(LANES) {
-                let b = |v: &[f32]| -> [f32; LANES] { v[q..q + LANES].try_into().unwrap() };
-                let (bx, by, bz) = (b(px), b(py), b(pz));
-                let m = e - q;
-                for k in 0..LANES {
-                    let (dx, dy, dz) = (bx[k] - p.x, by[k] - p.y, bz[k] - p.z);
-                    n[k] += (k < m && dx * dx + dy * dy + dz * dz <= r2) as u32;
-                }
+        if crate::simd::baseline() {
+            return count_body(self, p, radius);
+        }
+        count_wide(self, p, radius)
+    }
+}
+
+/// `NeighborGrid::count_within`, compiled for AVX2 too (`crate::simd`).
+#[multiversion(targets("x86_64+avx2+fma"))]
+fn count_wide(g: &NeighborGrid, p: &Vec3, radius: f32) -> u32 {
+    count_body(g, p, radius)
+}
+
+#[inline(always)]
+fn count_body(g: &NeighborGrid, p: &Vec3, radius: f32) -> u32 {
+    let r2 = radius * radius;
+    let [px, py, pz] = [0, 1, 2].map(|a| &g.pos[a][..]);
+    let mut n = [0u32; LANES];
+    // In blocks of LANES with a comparison, not a branch: most candidates are out of range.
+    for (s, e) in g.runs(p, radius) {
+        for q in (s..e).step_by(LANES) {
+            let b = |v: &[f32]| -> [f32; LANES] { v[q..q + LANES].try_into().unwrap() };
+            let (bx, by, bz) = (b(px), b(py), b(pz));
+            let m = e - q;
+            for k in 0..LANES {
+                let (dx, dy, dz) = (bx[k] - p.x, by[k] - p.y, bz[k] - p.z);
+                n[k] += (k < m && dx * dx + dy * dy + dz * dz <= r2) as u32;
             }
-        });
-        n.iter().sum()
+        }
+    }
+    n.iter().sum()
+}
+
+/// Slot ranges of the rows of cells in a window (`NeighborGrid::runs`): z rows outer, y inner.
+pub struct Runs<'a> {
+    start: &'a [u32],
+    n: [usize; 2],
+    /// The window's x range of cells.
+    x: (usize, usize),
+    /// (first, current, end) y.
+    j: (usize, usize, usize),
+    /// (current, end) z.
+    k: (usize, usize),
+}
+
+impl Iterator for Runs<'_> {
+    type Item = (usize, usize);
+    #[inline(always)]
+    fn next(&mut self) -> Option<(usize, usize)> {
+        while self.k.0 < self.k.1 {
+            let row = self.n[0] * (self.j.1 + self.n[1] * self.k.0);
+            self.j.1 += 1;
+            if self.j.1 == self.j.2 {
+                (self.j.1, self.k.0) = (self.j.0, self.k.0 + 1);
+            }
+            let (s, e) = (
+                self.start[row + self.x.0] as usize,
+                self.start[row + self.x.1] as usize,
+            );
+            if s < e {
+                return Some((s, e));
+            }
+        }
+        None
     }
 }
 

@@ -303,6 +303,57 @@ fn bench_json_prints_one_object_per_configuration() {
 }
 
 #[test]
+fn bench_alternates_the_vector_units_in_one_run() {
+    // --vector-unit alternate: even steps on the baseline build, odd ones on the CPU's widest,
+    // reported as two objects of one run (the same simulation: the same particles and foam).
+    let o = spume(&[
+        "bench",
+        "--preset",
+        "db128",
+        "--tiny",
+        "--steps",
+        "20",
+        "--threads",
+        "1",
+        "--vector-unit",
+        "alternate",
+        "--json",
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", show(&o));
+    let out = String::from_utf8(o.stdout).unwrap();
+    let runs = json_lines(&out);
+    assert_eq!(runs.len(), 2, "{out}");
+    assert_eq!(runs[0]["vector_unit"], "baseline", "{out}");
+    assert!(
+        ["avx2+fma", "baseline"].contains(&runs[1]["vector_unit"].as_str().unwrap()),
+        "{out}"
+    );
+    for r in &runs {
+        assert_eq!(
+            (r["steps"].as_u64(), r["timed_steps"].as_u64()),
+            (Some(10), Some(5)),
+            "{r}"
+        );
+    }
+    for key in ["particles", "foam", "peak_rss_mb"] {
+        assert_eq!(runs[0][key], runs[1][key], "{key}");
+    }
+    // Too few steps for two builds: refused, with the reason.
+    let o = spume(&[
+        "bench",
+        "--preset",
+        "db128",
+        "--tiny",
+        "--steps",
+        "10",
+        "--vector-unit",
+        "alternate",
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", show(&o));
+    assert!(show(&o).contains("at least 20"), "{}", show(&o));
+}
+
+#[test]
 fn bench_preset_only_times_the_preset_alone_at_its_own_size() {
     // `realtime` defines no preview size: the default must fall back to its base, not fail; and
     // --preset-only must leave DB128 out.

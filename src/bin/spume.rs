@@ -94,7 +94,8 @@ iterations, the foam count and the peak RSS. --threads 1,2 and --preconditioner 
 time every combination in one run. --json prints one JSON object per configuration and line
 instead: preset, size, grid, workers, preconditioner, dt, steps, timed_steps, median_s_per_step,
 stages_s (per-stage medians, s), pressure_iterations (median a step) and pressure_iterations_max,
-particles and foam (at the end), peak_rss_mb (during that configuration, on Linux).
+particles and foam (at the end), peak_rss_mb (during that configuration, on Linux), vector_unit
+(the foam kernels' build: avx2+fma or baseline).
 bench --host-water times the foam alone on water handed over as a host would (Eq. 17's wave
 in a 2 x 0.25 x 1 m tank, 130 k particles), at 400x300 and 800x600 unless --viewport.";
 
@@ -249,6 +250,18 @@ struct BenchArgs {
     /// One camera size, with --host-water [default: 400x300 and 800x600]
     #[arg(long, value_name = "WxH", value_parser = viewport_arg, requires = "host_water")]
     viewport: Option<[u32; 2]>,
+    /// The foam kernels' build: auto (the CPU's widest), baseline, or alternate (baseline and
+    /// auto on alternate steps of one run, reported as two configurations; at least 20 steps)
+    #[arg(long, value_name = "UNIT", default_value = "auto", ignore_case = true)]
+    vector_unit: VectorUnit,
+}
+
+/// `--vector-unit`: which build of the foam kernels runs (`spume::simd`).
+#[derive(Clone, Copy, PartialEq, ValueEnum)]
+enum VectorUnit {
+    Auto,
+    Baseline,
+    Alternate,
 }
 
 /// `--preconditioner`: the pressure PCG's preconditioner.
@@ -1059,6 +1072,8 @@ struct BenchRun<'a> {
     particles: usize,
     foam: usize,
     peak_rss_mb: f64,
+    /// The foam kernels' build these steps ran (`spume::simd::vector_unit`).
+    vector_unit: &'static str,
 }
 
 impl BenchRun<'_> {
@@ -1081,7 +1096,7 @@ impl BenchRun<'_> {
             .map(|s| s.water.pressure_iterations as f64)
             .collect();
         format!(
-            "{{\"preset\":\"{}\",\"size\":\"{}\",\"grid\":[{},{},{}],\"workers\":{},\"preconditioner\":{},\"dt\":{},\"steps\":{},\"timed_steps\":{},\"median_s_per_step\":{},\"stages_s\":{{{}}},\"pressure_iterations\":{},\"pressure_iterations_max\":{},\"particles\":{},\"foam\":{},\"peak_rss_mb\":{}}}",
+            "{{\"preset\":\"{}\",\"size\":\"{}\",\"grid\":[{},{},{}],\"workers\":{},\"preconditioner\":{},\"dt\":{},\"steps\":{},\"timed_steps\":{},\"median_s_per_step\":{},\"stages_s\":{{{}}},\"pressure_iterations\":{},\"pressure_iterations_max\":{},\"particles\":{},\"foam\":{},\"peak_rss_mb\":{},\"vector_unit\":\"{}\"}}",
             self.preset,
             self.size,
             self.grid[0],
@@ -1100,6 +1115,7 @@ impl BenchRun<'_> {
             self.particles,
             self.foam,
             jnum((self.peak_rss_mb * 10.0).round() / 10.0),
+            self.vector_unit,
         )
     }
 
@@ -1140,6 +1156,12 @@ fn bench(a: BenchArgs) -> Result<i32, String> {
         return Err("--threads needs at least one worker count".into());
     }
     if a.host_water {
+        if a.vector_unit == VectorUnit::Alternate {
+            return Err(
+                "--vector-unit alternate is not for --host-water (auto or baseline)".into(),
+            );
+        }
+        spume::simd::set_baseline(a.vector_unit == VectorUnit::Baseline);
         return host_bench(steps, &a.threads, a.particles, a.viewport, a.json);
     }
     let preset = a.preset;
@@ -1158,6 +1180,12 @@ fn bench(a: BenchArgs) -> Result<i32, String> {
     };
     if steps < 10 {
         return Err("--steps must be at least 10 (the first 5 are not timed)".into());
+    }
+    if a.vector_unit == VectorUnit::Alternate && steps < 20 {
+        return Err(
+            "--vector-unit alternate needs --steps of at least 20 (10 a build, the first 5 of each not timed)"
+                .into(),
+        );
     }
     if steps > 100_000 {
         return Err("--steps must be at most 100000".into());
@@ -1205,31 +1233,52 @@ fn bench(a: BenchArgs) -> Result<i32, String> {
                         precon_name(pre),
                     );
                 }
-                let mut rows = Vec::with_capacity(steps);
-                let mut walls = Vec::with_capacity(steps);
-                for _ in 0..steps {
+                // [baseline steps, auto steps]; one of them alone unless alternating.
+                let mut timed: [(Vec<StepStats>, Vec<f64>); 2] = Default::default();
+                for k in 0..steps {
+                    let base = match a.vector_unit {
+                        VectorUnit::Auto => false,
+                        VectorUnit::Baseline => true,
+                        VectorUnit::Alternate => k % 2 == 0,
+                    };
+                    spume::simd::set_baseline(base);
                     let t = Instant::now();
-                    rows.push(*sim.step(dt).map_err(e2s)?);
+                    let st = *sim.step(dt).map_err(e2s)?;
+                    let (rows, walls) = &mut timed[(!base) as usize];
+                    rows.push(st);
                     walls.push(t.elapsed().as_secs_f64());
                 }
-                let run = BenchRun {
-                    preset: name,
-                    size: sz.clone().unwrap_or_else(|| "base".into()),
-                    grid: sim.resolution(),
-                    workers: sim.worker_count() as u32,
-                    preconditioner: Some(pre),
-                    dt,
-                    particles: sim.water_count(),
-                    foam: sim.foam().len(),
-                    rows,
-                    walls,
-                    extra: Vec::new(),
-                    peak_rss_mb: spume::stats::peak_rss_mb(),
-                };
-                if a.json {
-                    println!("{}", run.json());
-                } else {
-                    run.print();
+                spume::simd::set_baseline(false);
+                let peak_rss_mb = spume::stats::peak_rss_mb();
+                for (k, (rows, walls)) in timed.into_iter().enumerate() {
+                    if rows.is_empty() {
+                        continue;
+                    }
+                    spume::simd::set_baseline(k == 0);
+                    let run = BenchRun {
+                        preset: name,
+                        size: sz.clone().unwrap_or_else(|| "base".into()),
+                        grid: sim.resolution(),
+                        workers: sim.worker_count() as u32,
+                        preconditioner: Some(pre),
+                        dt,
+                        particles: sim.water_count(),
+                        foam: sim.foam().len(),
+                        rows,
+                        walls,
+                        extra: Vec::new(),
+                        peak_rss_mb,
+                        vector_unit: spume::simd::vector_unit(),
+                    };
+                    spume::simd::set_baseline(false);
+                    if a.json {
+                        println!("{}", run.json());
+                    } else {
+                        if a.vector_unit == VectorUnit::Alternate {
+                            println!("  the steps on the {} build:", run.vector_unit);
+                        }
+                        run.print();
+                    }
                 }
             }
         }
@@ -1327,6 +1376,7 @@ fn host_bench(
                 walls,
                 extra: vec![("set_water_particles", feeds)],
                 peak_rss_mb: spume::stats::peak_rss_mb(),
+                vector_unit: spume::simd::vector_unit(),
             };
             if json {
                 println!("{}", run.json());

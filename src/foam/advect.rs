@@ -17,6 +17,7 @@ use crate::frame::WaterFrame;
 use crate::math::Vec3;
 use crate::neighbors::{NeighborGrid, LANES};
 use crate::par::{Exec, CHUNK};
+use multiversion::multiversion;
 
 /// Neighbour radius for the kinds: two water particle radii.
 fn neighbor_radius(frame: &WaterFrame) -> f32 {
@@ -140,14 +141,28 @@ fn cohesion(exec: &Exec, f: &mut FoamSet, frame: &WaterFrame, p: &FoamParams) {
 /// between r0 and 2 r0: a weak pull, zero at both ends, so the patch holds without collapsing.
 /// Summed over the grid's runs in lanes (`neighbors::LANES`), the pairs beyond reach weighted 0,
 /// until `SPRING_NEIGHBOURS` are found (in slot order, to the end of a block of lanes).
+/// Compiled for AVX2 too (`crate::simd`): the same operations in the same order, the same bits.
+#[multiversion(targets("x86_64+avx2+fma"))]
+fn spring_wide(grid: &NeighborGrid, xi: &Vec3, r0: f32) -> (Vec3, u32) {
+    spring_body(grid, xi, r0)
+}
+
 fn spring(grid: &NeighborGrid, xi: &Vec3, r0: f32) -> (Vec3, u32) {
+    if crate::simd::baseline() {
+        return spring_body(grid, xi, r0);
+    }
+    spring_wide(grid, xi, r0)
+}
+
+#[inline(always)]
+fn spring_body(grid: &NeighborGrid, xi: &Vec3, r0: f32) -> (Vec3, u32) {
     let reach = 2.0 * r0;
     let [px, py, pz] = [0, 1, 2].map(|a| &grid.pos[a][..]);
     let mut a = [[0.0f32; LANES]; 3];
     let mut seen = 0u32;
-    grid.for_each_run(xi, reach, |s, e| {
+    for (s, e) in grid.runs(xi, reach) {
         if seen >= SPRING_NEIGHBOURS {
-            return;
+            break;
         }
         // Local lanes (kept in registers), added once a run.
         let (mut la, mut lc) = ([[0.0f32; LANES]; 3], [0u32; LANES]);
@@ -180,7 +195,7 @@ fn spring(grid: &NeighborGrid, xi: &Vec3, r0: f32) -> (Vec3, u32) {
                 (a[0][k] + la[0][k], a[1][k] + la[1][k], a[2][k] + la[2][k]);
         }
         seen += lc.iter().sum::<u32>();
-    });
+    }
     let [dx, dy, dz] = a.map(|v| v.iter().sum::<f32>());
     (Vec3::new(dx, dy, dz), seen)
 }
@@ -234,6 +249,15 @@ mod tests {
         let mut seen = 0;
         for i in (0..pts.len()).step_by(7) {
             let (d, n) = spring(&grid, &pts[i], r0);
+            // The AVX2 build (on a CPU that has it, `crate::simd`) against the baseline one,
+            // compiled here: the same bits.
+            let (dw, nw) = spring_wide(&grid, &pts[i], r0);
+            let (db, nb) = spring_body(&grid, &pts[i], r0);
+            assert_eq!(
+                (dw.map(f32::to_bits), nw),
+                (db.map(f32::to_bits), nb),
+                "point {i}"
+            );
             let (mut want, mut wn) = (nalgebra::Vector3::<f64>::zeros(), 0u32);
             for (j, p) in pts.iter().enumerate() {
                 let r = (p - pts[i]).cast::<f64>();

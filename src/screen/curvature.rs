@@ -6,6 +6,7 @@
 use super::ScreenMaps;
 use crate::math::camera::Camera;
 use crate::par::Exec;
+use multiversion::multiversion;
 
 /// Per node: (H in 1/pixel by van der Laan's formula, world size of a pixel at that depth), at
 /// index `k` of a depth map padded with a border of +inf (`stride` = its row length), so a
@@ -62,6 +63,70 @@ fn mean_curvature(
     (hv, pixel)
 }
 
+/// One flow iteration on the padded row starting at `s` of `zr`, written to `row`. Compiled for
+/// AVX2 too (`crate::simd`): the same operations in the same order, the same bits.
+#[allow(clippy::too_many_arguments)]
+#[multiversion(targets("x86_64+avx2+fma"))]
+fn flow_row_wide(
+    zr: &[f32],
+    s: usize,
+    row: &mut [f32],
+    nx: usize,
+    stride: usize,
+    h: f32,
+    c: (f32, f32),
+    persp: bool,
+    jump: f32,
+) {
+    flow_row_body(zr, s, row, nx, stride, h, c, persp, jump)
+}
+
+#[allow(clippy::too_many_arguments)]
+fn flow_row(
+    zr: &[f32],
+    s: usize,
+    row: &mut [f32],
+    nx: usize,
+    stride: usize,
+    h: f32,
+    c: (f32, f32),
+    persp: bool,
+    jump: f32,
+) {
+    if crate::simd::baseline() {
+        return flow_row_body(zr, s, row, nx, stride, h, c, persp, jump);
+    }
+    flow_row_wide(zr, s, row, nx, stride, h, c, persp, jump)
+}
+
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn flow_row_body(
+    zr: &[f32],
+    s: usize,
+    row: &mut [f32],
+    nx: usize,
+    stride: usize,
+    h: f32,
+    c: (f32, f32),
+    persp: bool,
+    jump: f32,
+) {
+    let src = &zr[s..s + stride];
+    for i in 1..=nx {
+        let z0 = src[i];
+        if !z0.is_finite() {
+            row[i] = z0;
+            continue;
+        }
+        let (hv, pixel) = mean_curvature(zr, s + i, stride, h, c, persp, jump);
+        // dz/dt = -H (our depth grows away from the camera); explicit step at 0.2 of the
+        // diffusion limit of a node, h^2 * pixel / 2 in these units.
+        let dt = 0.2 * h * h * pixel;
+        row[i] = z0 - hv * dt;
+    }
+}
+
 /// Runs the flow on `m.depth` (smoothing it in place) and returns F.
 pub fn curvature_flow(
     exec: &Exec,
@@ -97,19 +162,7 @@ pub fn curvature_flow(
             if j == 0 || j > ny {
                 return;
             }
-            let src = &zr[s..s + stride];
-            for i in 1..=nx {
-                let z0 = src[i];
-                if !z0.is_finite() {
-                    row[i] = z0;
-                    continue;
-                }
-                let (hv, pixel) = mean_curvature(zr, s + i, stride, h, c, persp, jump);
-                // dz/dt = -H (our depth grows away from the camera); explicit step at 0.2 of the
-                // diffusion limit of a node, h^2 * pixel / 2 in these units.
-                let dt = 0.2 * h * h * pixel;
-                row[i] = z0 - hv * dt;
-            }
+            flow_row(zr, s, row, nx, stride, h, c, persp, jump);
         });
         std::mem::swap(&mut z, &mut out);
     }
@@ -131,4 +184,41 @@ pub fn curvature_flow(
         }
     });
     f
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::math::rng::{hash4, unit3};
+
+    /// On a CPU with AVX2 + FMA (`crate::simd`) `flow_row` runs its AVX2 build; `flow_row_body`
+    /// is compiled here for baseline x86-64. The same bits: no tolerance.
+    #[test]
+    fn the_avx2_build_of_the_flow_gives_the_baseline_bits() {
+        let (nx, ny) = (61, 40);
+        let stride = nx + 2;
+        // A bumpy depth surface with holes (no water) and depth jumps, padded with +inf.
+        let mut z = vec![f32::INFINITY; stride * (ny + 2)];
+        for j in 0..ny {
+            for i in 0..nx {
+                let q = unit3(hash4(3, i as u64, j as u64, 0));
+                let v = 2.0 + 0.01 * q[0] + if q[1] > 0.9 { 0.5 } else { 0.0 };
+                z[(i + 1) + stride * (j + 1)] = if q[2] > 0.95 { f32::INFINITY } else { v };
+            }
+        }
+        let mut changed = 0;
+        for persp in [true, false] {
+            for j in 1..=ny {
+                let s = j * stride;
+                let (mut a, mut b) = (vec![0.0f32; stride], vec![0.0f32; stride]);
+                let args = (1.0, (0.002, 0.003), persp, 0.1);
+                flow_row_wide(&z, s, &mut a, nx, stride, args.0, args.1, args.2, args.3);
+                flow_row_body(&z, s, &mut b, nx, stride, args.0, args.1, args.2, args.3);
+                let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                assert_eq!(bits(&a), bits(&b), "row {j}, perspective {persp}");
+                changed += (1..=nx).filter(|&i| a[i] != z[s + i]).count();
+            }
+        }
+        assert!(changed > nx * ny, "{changed} nodes moved by the flow");
+    }
 }
