@@ -1,5 +1,5 @@
-//! Kernels compiled twice: for baseline x86-64 (SSE2) and for AVX2 + FMA, the build chosen when
-//! the library starts (the `multiversion` crate; other targets get the baseline alone). They are
+//! Kernels compiled twice: for baseline x86-64 (SSE2) and for AVX2 + FMA, the build chosen at the
+//! first call (the `multiversion` crate; other targets get the baseline alone). They are
 //! the foam's neighbourhood sums: Eq. 11 (`angular::torque_sums`), the surface Eq. 15
 //! (`angular::vortex_sums`), the kinds' count (`NeighborGrid::count_within`), the surface-foam
 //! spring (`foam::advect::spring`) and the curvature flow of Eq. 9 (`screen::curvature`).
@@ -9,8 +9,8 @@
 //! every CPU: each kernel's test compares the two builds bit for bit.
 //!
 //! `set_baseline(true)` makes every kernel run its baseline build (process-wide): for timing the
-//! two against each other in one run (`spume bench --vector-unit alternate`), or for ruling the
-//! vector unit out. The results do not change.
+//! two against each other in one run (`spume bench --vector-unit baseline,auto --alternate`), or
+//! for ruling the vector unit out. The results do not change.
 
 use std::sync::atomic::{AtomicBool, Ordering};
 

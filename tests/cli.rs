@@ -303,42 +303,9 @@ fn bench_json_prints_one_object_per_configuration() {
 }
 
 #[test]
-fn bench_alternates_the_vector_units_in_one_run() {
-    // --vector-unit alternate: even steps on the baseline build, odd ones on the CPU's widest,
-    // reported as two objects of one run (the same simulation: the same particles and foam).
-    let o = spume(&[
-        "bench",
-        "--preset",
-        "db128",
-        "--tiny",
-        "--steps",
-        "20",
-        "--threads",
-        "1",
-        "--vector-unit",
-        "alternate",
-        "--json",
-    ]);
-    assert_eq!(o.status.code(), Some(0), "{}", show(&o));
-    let out = String::from_utf8(o.stdout).unwrap();
-    let runs = json_lines(&out);
-    assert_eq!(runs.len(), 2, "{out}");
-    assert_eq!(runs[0]["vector_unit"], "baseline", "{out}");
-    assert!(
-        ["avx2+fma", "baseline"].contains(&runs[1]["vector_unit"].as_str().unwrap()),
-        "{out}"
-    );
-    for r in &runs {
-        assert_eq!(
-            (r["steps"].as_u64(), r["timed_steps"].as_u64()),
-            (Some(10), Some(5)),
-            "{r}"
-        );
-    }
-    for key in ["particles", "foam", "peak_rss_mb"] {
-        assert_eq!(runs[0][key], runs[1][key], "{key}");
-    }
-    // Too few steps for two builds: refused, with the reason.
+fn bench_alternate_runs_the_configurations_side_by_side() {
+    // --alternate: one simulation per configuration (workers x vector unit), a step of each in
+    // turn. The results depend on neither, so all four end with the same particles and foam.
     let o = spume(&[
         "bench",
         "--preset",
@@ -346,11 +313,47 @@ fn bench_alternates_the_vector_units_in_one_run() {
         "--tiny",
         "--steps",
         "10",
+        "--threads",
+        "1,2",
         "--vector-unit",
-        "alternate",
+        "baseline,auto",
+        "--alternate",
+        "--json",
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", show(&o));
+    let out = String::from_utf8(o.stdout).unwrap();
+    let runs = json_lines(&out);
+    assert_eq!(runs.len(), 4, "{out}");
+    let unit = |r: &serde_json::Value| r["vector_unit"].as_str().unwrap().to_string();
+    for (r, workers) in runs.iter().zip([1, 1, 2, 2]) {
+        assert_eq!(r["workers"], workers, "{r}");
+        assert_eq!(
+            (r["steps"].as_u64(), r["timed_steps"].as_u64()),
+            (Some(10), Some(5)),
+            "{r}"
+        );
+    }
+    assert_eq!(unit(&runs[0]), "baseline", "{out}");
+    assert!(
+        ["avx2+fma", "baseline"].contains(&unit(&runs[1]).as_str()),
+        "{out}"
+    );
+    for r in &runs[1..] {
+        for key in ["particles", "foam", "pressure_iterations", "peak_rss_mb"] {
+            assert_eq!(r[key], runs[0][key], "{key}: {out}");
+        }
+    }
+    // Host water times one build at a time: refused, with the reason.
+    let o = spume(&[
+        "bench",
+        "--host-water",
+        "--steps",
+        "10",
+        "--vector-unit",
+        "baseline,auto",
     ]);
     assert_eq!(o.status.code(), Some(2), "{}", show(&o));
-    assert!(show(&o).contains("at least 20"), "{}", show(&o));
+    assert!(show(&o).contains("one --vector-unit"), "{}", show(&o));
 }
 
 #[test]

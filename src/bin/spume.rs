@@ -94,8 +94,10 @@ iterations, the foam count and the peak RSS. --threads 1,2 and --preconditioner 
 time every combination in one run. --json prints one JSON object per configuration and line
 instead: preset, size, grid, workers, preconditioner, dt, steps, timed_steps, median_s_per_step,
 stages_s (per-stage medians, s), pressure_iterations (median a step) and pressure_iterations_max,
-particles and foam (at the end), peak_rss_mb (during that configuration, on Linux), vector_unit
-(the foam kernels' build: avx2+fma or baseline).
+particles and foam (at the end), peak_rss_mb (during that configuration, on Linux; with --alternate
+the group's), vector_unit (the foam kernels' build: avx2+fma or baseline; --vector-unit
+baseline,auto times both). --alternate runs the configurations side by side, one simulation
+each and a step of each in turn: the same work, so a busy machine slows them alike.
 bench --host-water times the foam alone on water handed over as a host would (Eq. 17's wave
 in a 2 x 0.25 x 1 m tank, 130 k particles), at 400x300 and 800x600 unless --viewport.";
 
@@ -250,10 +252,19 @@ struct BenchArgs {
     /// One camera size, with --host-water [default: 400x300 and 800x600]
     #[arg(long, value_name = "WxH", value_parser = viewport_arg, requires = "host_water")]
     viewport: Option<[u32; 2]>,
-    /// The foam kernels' build: auto (the CPU's widest), baseline, or alternate (baseline and
-    /// auto on alternate steps of one run, reported as two configurations; at least 20 steps)
-    #[arg(long, value_name = "UNIT", default_value = "auto", ignore_case = true)]
-    vector_unit: VectorUnit,
+    /// The foam kernels' build: auto (the CPU's widest) or baseline; a list (baseline,auto) times each
+    #[arg(
+        long,
+        value_name = "UNIT[,UNIT]",
+        default_value = "auto",
+        value_delimiter = ',',
+        ignore_case = true
+    )]
+    vector_unit: Vec<VectorUnit>,
+    /// Run the configurations of --threads and --vector-unit side by side, one simulation each,
+    /// a step of each in turn (the same work, so a busy machine slows them alike)
+    #[arg(long, conflicts_with = "host_water")]
+    alternate: bool,
 }
 
 /// `--vector-unit`: which build of the foam kernels runs (`spume::simd`).
@@ -261,7 +272,6 @@ struct BenchArgs {
 enum VectorUnit {
     Auto,
     Baseline,
-    Alternate,
 }
 
 /// `--preconditioner`: the pressure PCG's preconditioner.
@@ -1156,12 +1166,10 @@ fn bench(a: BenchArgs) -> Result<i32, String> {
         return Err("--threads needs at least one worker count".into());
     }
     if a.host_water {
-        if a.vector_unit == VectorUnit::Alternate {
-            return Err(
-                "--vector-unit alternate is not for --host-water (auto or baseline)".into(),
-            );
+        if a.vector_unit.len() != 1 {
+            return Err("--host-water times one --vector-unit (auto or baseline)".into());
         }
-        spume::simd::set_baseline(a.vector_unit == VectorUnit::Baseline);
+        spume::simd::set_baseline(a.vector_unit[0] == VectorUnit::Baseline);
         return host_bench(steps, &a.threads, a.particles, a.viewport, a.json);
     }
     let preset = a.preset;
@@ -1180,12 +1188,6 @@ fn bench(a: BenchArgs) -> Result<i32, String> {
     };
     if steps < 10 {
         return Err("--steps must be at least 10 (the first 5 are not timed)".into());
-    }
-    if a.vector_unit == VectorUnit::Alternate && steps < 20 {
-        return Err(
-            "--vector-unit alternate needs --steps of at least 20 (10 a build, the first 5 of each not timed)"
-                .into(),
-        );
     }
     if steps > 100_000 {
         return Err("--steps must be at most 100000".into());
@@ -1209,81 +1211,104 @@ fn bench(a: BenchArgs) -> Result<i32, String> {
     } else {
         a.preconditioner.iter().map(|&p| Some(p.into())).collect()
     };
+    // Configurations (workers, baseline build): timed one after another, or with --alternate
+    // side by side in one group.
+    let configs: Vec<(u32, bool)> = a
+        .threads
+        .iter()
+        .flat_map(|&t| {
+            a.vector_unit
+                .iter()
+                .map(move |&u| (t, u == VectorUnit::Baseline))
+        })
+        .collect();
+    let groups: Vec<Vec<(u32, bool)>> = if a.alternate {
+        vec![configs]
+    } else {
+        configs.into_iter().map(|c| vec![c]).collect()
+    };
     for (name, sz) in &runs {
-        for &threads in &a.threads {
+        for group in &groups {
             for &pre in &precons {
-                let mut scene = Scene::load(name).map_err(e2s)?;
-                if let Some(p) = pre {
-                    scene.set_pressure_preconditioner(p);
-                }
-                reset_peak_rss();
-                let built = scene
-                    .build_with(sz.as_deref(), Some(threads), false)
-                    .map_err(e2s)?;
-                let mut sim = built.sim;
-                let dt = built.run.dt;
-                let pre = sim.desc().pressure_preconditioner;
-                if !a.json {
-                    println!(
-                        "{name} ({}): grid {:?}, {} water particles, {} workers, {} preconditioner, dt {dt} s, {steps} steps",
-                        sz.as_deref().unwrap_or("base"),
-                        sim.resolution(),
-                        sim.water_count(),
-                        sim.worker_count(),
-                        precon_name(pre),
-                    );
-                }
-                // [baseline steps, auto steps]; one of them alone unless alternating.
-                let mut timed: [(Vec<StepStats>, Vec<f64>); 2] = Default::default();
-                for k in 0..steps {
-                    let base = match a.vector_unit {
-                        VectorUnit::Auto => false,
-                        VectorUnit::Baseline => true,
-                        VectorUnit::Alternate => k % 2 == 0,
-                    };
-                    spume::simd::set_baseline(base);
-                    let t = Instant::now();
-                    let st = *sim.step(dt).map_err(e2s)?;
-                    let (rows, walls) = &mut timed[(!base) as usize];
-                    rows.push(st);
-                    walls.push(t.elapsed().as_secs_f64());
-                }
-                spume::simd::set_baseline(false);
-                let peak_rss_mb = spume::stats::peak_rss_mb();
-                for (k, (rows, walls)) in timed.into_iter().enumerate() {
-                    if rows.is_empty() {
-                        continue;
-                    }
-                    spume::simd::set_baseline(k == 0);
-                    let run = BenchRun {
-                        preset: name,
-                        size: sz.clone().unwrap_or_else(|| "base".into()),
-                        grid: sim.resolution(),
-                        workers: sim.worker_count() as u32,
-                        preconditioner: Some(pre),
-                        dt,
-                        particles: sim.water_count(),
-                        foam: sim.foam().len(),
-                        rows,
-                        walls,
-                        extra: Vec::new(),
-                        peak_rss_mb,
-                        vector_unit: spume::simd::vector_unit(),
-                    };
-                    spume::simd::set_baseline(false);
-                    if a.json {
-                        println!("{}", run.json());
-                    } else {
-                        if a.vector_unit == VectorUnit::Alternate {
-                            println!("  the steps on the {} build:", run.vector_unit);
-                        }
-                        run.print();
-                    }
-                }
+                bench_group(name, sz.as_deref(), pre, group, steps, a.json)?;
             }
         }
     }
     Ok(0)
+}
+
+/// Times `group`'s configurations (workers, baseline build) of one preset, side by side when there
+/// are several: a simulation each, a step of each in turn.
+fn bench_group(
+    name: &str,
+    sz: Option<&str>,
+    pre: Option<PressurePreconditioner>,
+    group: &[(u32, bool)],
+    steps: usize,
+    json: bool,
+) -> Result<(), String> {
+    reset_peak_rss();
+    let mut sims = Vec::with_capacity(group.len());
+    for &(threads, _) in group {
+        let mut scene = Scene::load(name).map_err(e2s)?;
+        if let Some(p) = pre {
+            scene.set_pressure_preconditioner(p);
+        }
+        let built = scene.build_with(sz, Some(threads), false).map_err(e2s)?;
+        sims.push((
+            built.sim,
+            built.run.dt,
+            Vec::with_capacity(steps),
+            Vec::with_capacity(steps),
+        ));
+    }
+    if !json {
+        let (sim, dt, ..) = &sims[0];
+        println!(
+            "{name} ({}): grid {:?}, {} water particles, {} preconditioner, dt {dt} s, {steps} steps{}",
+            sz.unwrap_or("base"),
+            sim.resolution(),
+            sim.water_count(),
+            precon_name(sim.desc().pressure_preconditioner),
+            if group.len() > 1 { ", configurations side by side" } else { "" },
+        );
+    }
+    for _ in 0..steps {
+        for (&(_, base), (sim, dt, rows, walls)) in group.iter().zip(&mut sims) {
+            spume::simd::set_baseline(base);
+            let t = Instant::now();
+            let st = *sim.step(*dt).map_err(e2s)?;
+            walls.push(t.elapsed().as_secs_f64());
+            rows.push(st);
+        }
+    }
+    let peak_rss_mb = spume::stats::peak_rss_mb();
+    for (&(_, base), (sim, dt, rows, walls)) in group.iter().zip(sims) {
+        spume::simd::set_baseline(base);
+        let run = BenchRun {
+            preset: name,
+            size: sz.unwrap_or("base").to_string(),
+            grid: sim.resolution(),
+            workers: sim.worker_count() as u32,
+            preconditioner: Some(sim.desc().pressure_preconditioner),
+            dt,
+            particles: sim.water_count(),
+            foam: sim.foam().len(),
+            rows,
+            walls,
+            extra: Vec::new(),
+            peak_rss_mb,
+            vector_unit: spume::simd::vector_unit(),
+        };
+        spume::simd::set_baseline(false);
+        if json {
+            println!("{}", run.json());
+        } else {
+            println!("  {} workers, {} build:", run.workers, run.vector_unit);
+            run.print();
+        }
+    }
+    Ok(())
 }
 
 /// `spume bench --host-water`: the foam pipeline alone on host-fed water (Eq. 17's wave in 3D).
