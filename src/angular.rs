@@ -751,7 +751,7 @@ mod tests {
             assert_eq!(bits(&a), bits(&b), "Eq. 11 at particle {i}: {a:?} vs {b:?}");
             let xf = r3(8, i as u64) * 0.3;
             let (a, b) = (
-                vortex_sums(&v, &xf, h, inv_h2),
+                vortex_sums_wide(&v, &xf, h, inv_h2),
                 vortex_sums_body(&v, &xf, h, inv_h2),
             );
             assert_eq!(bits(&a), bits(&b), "Eq. 15 at foam {i}: {a:?} vs {b:?}");

@@ -6,7 +6,7 @@ use crate::math::Vec3;
 use crate::par::{Exec, CHUNK};
 use multiversion::multiversion;
 
-/// Width of the blocks in which neighbourhood sums run over a slot range (`for_each_run`): each
+/// Width of the blocks in which neighbourhood sums run over a slot range (`runs`): each
 /// lane keeps its own partial sums, summed at the end, so the order is fixed and the block
 /// vectorises (8 f32: two SSE registers, one AVX).
 pub const LANES: usize = 8;
@@ -297,20 +297,20 @@ impl NeighborGrid {
     /// Number of indexed points within `radius` of `p` (an integer: the same in any order).
     pub fn count_within(&self, p: &Vec3, radius: f32) -> u32 {
         if crate::simd::baseline() {
-            return count_body(self, p, radius);
+            return count_within_body(self, p, radius);
         }
-        count_wide(self, p, radius)
+        count_within_wide(self, p, radius)
     }
 }
 
 /// `NeighborGrid::count_within`, compiled for AVX2 too (`crate::simd`).
 #[multiversion(targets("x86_64+avx2+fma"))]
-fn count_wide(g: &NeighborGrid, p: &Vec3, radius: f32) -> u32 {
-    count_body(g, p, radius)
+fn count_within_wide(g: &NeighborGrid, p: &Vec3, radius: f32) -> u32 {
+    count_within_body(g, p, radius)
 }
 
 #[inline(always)]
-fn count_body(g: &NeighborGrid, p: &Vec3, radius: f32) -> u32 {
+fn count_within_body(g: &NeighborGrid, p: &Vec3, radius: f32) -> u32 {
     let r2 = radius * radius;
     let [px, py, pz] = [0, 1, 2].map(|a| &g.pos[a][..]);
     let mut n = [0u32; LANES];
@@ -486,6 +486,58 @@ mod tests {
                 .filter(|p| (*p - q).norm_squared() <= 0.01)
                 .count() as u32;
             assert_eq!(g.count_within(q, 0.1), brute);
+            // The AVX2 build (`crate::simd`) against the baseline one, compiled here.
+            assert_eq!(count_within_wide(&g, q, 0.1), count_within_body(&g, q, 0.1));
+        }
+    }
+
+    /// `runs` visits the rows of cells of the window the nested loop over z, then y, visits, in
+    /// that order, empty rows left out: for every cell of small grids (a single cell per axis
+    /// included) and windows reaching past the grid.
+    #[test]
+    fn runs_are_the_rows_of_the_window_in_order() {
+        let exec = Exec::new(1).unwrap();
+        for (seed, dims) in [[1usize, 1, 1], [3, 1, 2], [4, 3, 2], [2, 5, 3]]
+            .iter()
+            .enumerate()
+        {
+            // Points in some cells only, so that some rows are empty.
+            let pts: Vec<Vec3> = (0..40u64)
+                .map(|i| {
+                    let u = crate::math::rng::unit3(crate::math::rng::hash4(9, seed as u64, i, 0));
+                    Vec3::new(
+                        u[0] * dims[0] as f32,
+                        u[1] * dims[1] as f32,
+                        u[2] * dims[2] as f32,
+                    )
+                })
+                .collect();
+            let hi = Vec3::new(dims[0] as f32, dims[1] as f32, dims[2] as f32);
+            let g = NeighborGrid::build(&exec, &pts, 1.0, Vec3::zeros(), hi);
+            assert_eq!(g.n, *dims);
+            for radius in [0.5f32, 1.0, 2.0, 9.0] {
+                let reach = g.reach(radius);
+                for p in &pts {
+                    let [i, j, k] = g.coords(p);
+                    let mut want = Vec::new();
+                    for kk in k.saturating_sub(reach)..(k + reach + 1).min(g.n[2]) {
+                        for jj in j.saturating_sub(reach)..(j + reach + 1).min(g.n[1]) {
+                            let row = g.n[0] * (jj + g.n[1] * kk);
+                            let (a, b) = (i.saturating_sub(reach), (i + reach + 1).min(g.n[0]));
+                            let (s, e) = (g.start[row + a] as usize, g.start[row + b] as usize);
+                            if s < e {
+                                want.push((s, e));
+                            }
+                        }
+                    }
+                    assert!(!want.is_empty());
+                    assert_eq!(
+                        g.runs(p, radius).collect::<Vec<_>>(),
+                        want,
+                        "{dims:?} {radius}"
+                    );
+                }
+            }
         }
     }
 }

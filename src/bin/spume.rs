@@ -252,7 +252,8 @@ struct BenchArgs {
     /// One camera size, with --host-water [default: 400x300 and 800x600]
     #[arg(long, value_name = "WxH", value_parser = viewport_arg, requires = "host_water")]
     viewport: Option<[u32; 2]>,
-    /// The foam kernels' build: auto (the CPU's widest) or baseline; a list (baseline,auto) times each
+    /// The foam kernels' build: auto (AVX2 + FMA where the CPU has them) or baseline; a list
+    /// (baseline,auto) times each
     #[arg(
         long,
         value_name = "UNIT[,UNIT]",
@@ -1160,7 +1161,17 @@ impl BenchRun<'_> {
     }
 }
 
+/// Puts the foam kernels back on the CPU's build when dropped (also on an early error return).
+struct AutoBuild;
+
+impl Drop for AutoBuild {
+    fn drop(&mut self) {
+        spume::simd::set_baseline(false);
+    }
+}
+
 fn bench(a: BenchArgs) -> Result<i32, String> {
+    let _auto = AutoBuild;
     let steps = a.steps;
     if a.threads.is_empty() {
         return Err("--threads needs at least one worker count".into());
@@ -1270,7 +1281,13 @@ fn bench_group(
             sim.resolution(),
             sim.water_count(),
             precon_name(sim.desc().pressure_preconditioner),
-            if group.len() > 1 { ", configurations side by side" } else { "" },
+            match group {
+                [(t, base)] => format!(
+                    ", {t} workers, {} build",
+                    if *base { "baseline" } else { spume::simd::vector_unit() }
+                ),
+                _ => ", configurations side by side".to_string(),
+            },
         );
     }
     for _ in 0..steps {
@@ -1304,7 +1321,9 @@ fn bench_group(
         if json {
             println!("{}", run.json());
         } else {
-            println!("  {} workers, {} build:", run.workers, run.vector_unit);
+            if group.len() > 1 {
+                println!("  {} workers, {} build:", run.workers, run.vector_unit);
+            }
             run.print();
         }
     }
@@ -1362,12 +1381,13 @@ fn host_bench(
             let ids: Vec<u64> = (0..x.len() as u64).collect();
             if !json {
                 println!(
-                    "host water: {} particles (Eq. 17 wave, 2 x 0.25 x 1 m), grid {:?}, camera {}x{}, {} workers, dt {dt:.4} s, {steps} steps",
+                    "host water: {} particles (Eq. 17 wave, 2 x 0.25 x 1 m), grid {:?}, camera {}x{}, {} workers, {} build, dt {dt:.4} s, {steps} steps",
                     x.len(),
                     sim.resolution(),
                     vp[0],
                     vp[1],
-                    sim.worker_count()
+                    sim.worker_count(),
+                    spume::simd::vector_unit()
                 );
             }
             let mut rows = Vec::with_capacity(steps);
