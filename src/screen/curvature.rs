@@ -63,55 +63,41 @@ fn mean_curvature(
     (hv, pixel)
 }
 
-/// One flow iteration on the padded row starting at `s` of `zr`, written to `row`. Compiled for
-/// AVX2 too (`crate::simd`): the same operations in the same order, the same bits.
-#[allow(clippy::too_many_arguments)]
-#[multiversion(targets("x86_64+avx2+fma"))]
-fn flow_row_wide(
-    zr: &[f32],
-    s: usize,
-    row: &mut [f32],
+/// The flow's constants over one map: `nx` nodes a row, padded rows of `stride`, node spacing
+/// `h`, (C_x, C_y), perspective, and the depth jump that cuts a derivative.
+struct Flow {
     nx: usize,
     stride: usize,
     h: f32,
     c: (f32, f32),
     persp: bool,
     jump: f32,
-) {
-    flow_row_body(zr, s, row, nx, stride, h, c, persp, jump)
 }
 
-#[allow(clippy::too_many_arguments)]
-fn flow_row(
-    zr: &[f32],
-    s: usize,
-    row: &mut [f32],
-    nx: usize,
-    stride: usize,
-    h: f32,
-    c: (f32, f32),
-    persp: bool,
-    jump: f32,
-) {
+/// One flow iteration on the padded row starting at `s` of `zr`, written to `row`.
+fn flow_row(zr: &[f32], s: usize, row: &mut [f32], f: &Flow) {
     if crate::simd::baseline() {
-        return flow_row_body(zr, s, row, nx, stride, h, c, persp, jump);
+        return flow_row_body(zr, s, row, f);
     }
-    flow_row_wide(zr, s, row, nx, stride, h, c, persp, jump)
+    flow_row_wide(zr, s, row, f)
 }
 
-#[allow(clippy::too_many_arguments)]
+/// `flow_row` compiled for AVX2 too (`crate::simd`): the same operations in the same order.
+#[multiversion(targets("x86_64+avx2+fma"))]
+fn flow_row_wide(zr: &[f32], s: usize, row: &mut [f32], f: &Flow) {
+    flow_row_body(zr, s, row, f)
+}
+
 #[inline(always)]
-fn flow_row_body(
-    zr: &[f32],
-    s: usize,
-    row: &mut [f32],
-    nx: usize,
-    stride: usize,
-    h: f32,
-    c: (f32, f32),
-    persp: bool,
-    jump: f32,
-) {
+fn flow_row_body(zr: &[f32], s: usize, row: &mut [f32], f: &Flow) {
+    let &Flow {
+        nx,
+        stride,
+        h,
+        c,
+        persp,
+        jump,
+    } = f;
     let src = &zr[s..s + stride];
     for i in 1..=nx {
         let z0 = src[i];
@@ -155,6 +141,14 @@ pub fn curvature_flow(
         z[k..k + nx].copy_from_slice(row);
     }
     let mut out = z.clone();
+    let flow = Flow {
+        nx,
+        stride,
+        h,
+        c,
+        persp,
+        jump,
+    };
     for _ in 0..iterations {
         let zr = &z;
         exec.chunks_mut(&mut out, stride, |s, row| {
@@ -162,7 +156,7 @@ pub fn curvature_flow(
             if j == 0 || j > ny {
                 return;
             }
-            flow_row(zr, s, row, nx, stride, h, c, persp, jump);
+            flow_row(zr, s, row, &flow);
         });
         std::mem::swap(&mut z, &mut out);
     }
@@ -211,9 +205,16 @@ mod tests {
             for j in 1..=ny {
                 let s = j * stride;
                 let (mut a, mut b) = (vec![0.0f32; stride], vec![0.0f32; stride]);
-                let args = (1.0, (0.002, 0.003), persp, 0.1);
-                flow_row_wide(&z, s, &mut a, nx, stride, args.0, args.1, args.2, args.3);
-                flow_row_body(&z, s, &mut b, nx, stride, args.0, args.1, args.2, args.3);
+                let f = Flow {
+                    nx,
+                    stride,
+                    h: 1.0,
+                    c: (0.002, 0.003),
+                    persp,
+                    jump: 0.1,
+                };
+                flow_row_wide(&z, s, &mut a, &f);
+                flow_row_body(&z, s, &mut b, &f);
                 let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
                 assert_eq!(bits(&a), bits(&b), "row {j}, perspective {persp}");
                 changed += (1..=nx).filter(|&i| a[i] != z[s + i]).count();
