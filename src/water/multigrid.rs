@@ -16,6 +16,9 @@ const FLUID: u8 = 0;
 const AIR: u8 = 1;
 const SOLID: u8 = 2;
 const CH: usize = 8192;
+/// Chunk of the per-unknown loops (`chunks`): small enough that a coarse level of a few thousand
+/// unknowns is still cut over the workers (each unknown's value does not depend on it).
+const UNIT: usize = 1024;
 /// Smoothing passes (red + black) before and after the coarse correction, on the finest level
 /// and on the coarser ones (which cost an eighth as much each).
 const NU_FINE: usize = 1;
@@ -69,12 +72,12 @@ struct Level {
     res: Vec<f32>,
 }
 
-/// Runs `f(start, chunk)` over `data` in chunks of CH, inline when one chunk covers it.
+/// Runs `f(start, chunk)` over `data` in chunks of UNIT, inline when one chunk covers it.
 fn chunks<T: Send>(exec: &Exec, data: &mut [T], f: impl Fn(usize, &mut [T]) + Sync + Send) {
-    if data.len() <= CH {
+    if data.len() <= UNIT {
         f(0, data);
     } else {
-        exec.chunks_mut(data, CH, f);
+        exec.chunks_mut(data, UNIT, f);
     }
 }
 

@@ -15,9 +15,6 @@ const MIC_TAU: f64 = 0.97;
 const MIC_SIGMA: f64 = 0.25;
 const VCHUNK: usize = 8192;
 
-/// One matrix row as built: diagonal, lower and upper neighbours, upper couplings, right-hand side.
-type Row = (f64, [u32; 3], [u32; 3], [f64; 3], f64);
-
 /// What the solve reports.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct SolveStats {
@@ -162,78 +159,103 @@ impl PressureSolver {
         self.ahi.resize(n, [0.0; 3]);
         self.alo.resize(n, [0.0; 3]);
         let mut b = vec![0.0f64; n];
-        {
-            let cells = &self.cells;
-            let compact = &compact;
-            let rows: Vec<Row> = exec
-                .map_ranges(n, VCHUNK, |r| {
-                    r.map(|q| {
-                        let c = cells[q] as usize;
-                        let ijk = dims.ijk(c);
-                        let mut diag = 0.0f64;
-                        let mut lo = [NONE; 3];
-                        let mut hi = [NONE; 3];
-                        let mut ahi = [0.0f64; 3];
-                        for a in 0..3 {
-                            let f = dims.face_n(a);
-                            let fl = ijk[0] + f[0] * (ijk[1] + f[1] * ijk[2]);
-                            let fh = fl + [1, f[0], f[0] * f[1]][a];
-                            // low face
-                            let w = pr.open[a][fl];
-                            if w > 0.0 && ijk[a] > 0 {
-                                let nc = c - strides[a];
-                                if compact[nc] != NONE {
-                                    diag += w as f64;
-                                    lo[a] = compact[nc];
-                                } else {
-                                    diag += (w / theta(pr.liquid_phi[c], pr.liquid_phi[nc])) as f64;
-                                }
-                            }
-                            let w = pr.open[a][fh];
-                            if w > 0.0 && ijk[a] + 1 < dims.n[a] {
-                                let nc = c + strides[a];
-                                if compact[nc] != NONE {
-                                    diag += w as f64;
-                                    hi[a] = compact[nc];
-                                    ahi[a] = -(w as f64);
-                                } else {
-                                    diag += (w / theta(pr.liquid_phi[c], pr.liquid_phi[nc])) as f64;
-                                }
+        let (cells, compact) = (&self.cells, &compact);
+        // The two faces of unknown q's cell along axis a (low, high).
+        let faces = |q: usize, a: usize| {
+            let ijk = dims.ijk(cells[q] as usize);
+            let f = dims.face_n(a);
+            let fl = ijk[0] + f[0] * (ijk[1] + f[1] * ijk[2]);
+            (fl, fl + [1, f[0], f[0] * f[1]][a])
+        };
+        // Diagonal and neighbours (a liquid neighbour couples, an air one adds the ghost-fluid
+        // term), one pass per group of arrays, each over the workers.
+        exec.chunks_mut3(
+            &mut self.diag,
+            &mut self.lo,
+            &mut self.hi,
+            VCHUNK,
+            |s, dc, lc, hc| {
+                for (o, ((diag, lo), hi)) in dc.iter_mut().zip(lc).zip(hc).enumerate() {
+                    let q = s + o;
+                    let c = cells[q] as usize;
+                    let ijk = dims.ijk(c);
+                    *diag = 0.0;
+                    *lo = [NONE; 3];
+                    *hi = [NONE; 3];
+                    for a in 0..3 {
+                        let (fl, fh) = faces(q, a);
+                        let w = pr.open[a][fl];
+                        if w > 0.0 && ijk[a] > 0 {
+                            let nc = c - strides[a];
+                            if compact[nc] != NONE {
+                                *diag += w as f64;
+                                lo[a] = compact[nc];
+                            } else {
+                                *diag += (w / theta(pr.liquid_phi[c], pr.liquid_phi[nc])) as f64;
                             }
                         }
-                        let rhs = -outflow(dims, u, pr.open, pr.solid_vel, ijk[0], ijk[1], ijk[2]);
-                        (diag, lo, hi, ahi, rhs)
-                    })
-                    .collect::<Vec<_>>()
-                })
-                .into_iter()
-                .flatten()
-                .collect();
-            for (q, (d, l, h, a, rhs)) in rows.into_iter().enumerate() {
-                self.diag[q] = d;
-                self.lo[q] = l;
-                self.hi[q] = h;
-                self.ahi[q] = a;
-                b[q] = if d > 0.0 { rhs } else { 0.0 };
-            }
-        }
+                        let w = pr.open[a][fh];
+                        if w > 0.0 && ijk[a] + 1 < dims.n[a] {
+                            let nc = c + strides[a];
+                            if compact[nc] != NONE {
+                                *diag += w as f64;
+                                hi[a] = compact[nc];
+                            } else {
+                                *diag += (w / theta(pr.liquid_phi[c], pr.liquid_phi[nc])) as f64;
+                            }
+                        }
+                    }
+                }
+            },
+        );
+        // Off-diagonals: -w of the shared face (the low one of q is the high one of its low
+        // neighbour), and the right-hand side.
+        let (lo, hi, diag) = (&self.lo, &self.hi, &self.diag);
+        exec.chunks_mut3(
+            &mut self.alo,
+            &mut self.ahi,
+            &mut b,
+            VCHUNK,
+            |s, lc, hc, bc| {
+                for (o, ((alo, ahi), bq)) in lc.iter_mut().zip(hc).zip(bc).enumerate() {
+                    let q = s + o;
+                    for a in 0..3 {
+                        let (fl, fh) = faces(q, a);
+                        alo[a] = if lo[q][a] != NONE {
+                            -(pr.open[a][fl] as f64)
+                        } else {
+                            0.0
+                        };
+                        ahi[a] = if hi[q][a] != NONE {
+                            -(pr.open[a][fh] as f64)
+                        } else {
+                            0.0
+                        };
+                    }
+                    *bq = if diag[q] > 0.0 {
+                        let ijk = dims.ijk(cells[q] as usize);
+                        -outflow(dims, u, pr.open, pr.solid_vel, ijk[0], ijk[1], ijk[2])
+                    } else {
+                        0.0
+                    };
+                }
+            },
+        );
         self.nb.resize(n, [0; 6]);
         self.off.resize(n, [0.0; 6]);
-        for q in 0..n {
-            for a in 0..3 {
-                let l = self.lo[q][a];
-                self.alo[q][a] = if l != NONE {
-                    self.ahi[l as usize][a]
-                } else {
-                    0.0
-                };
-                let h = self.hi[q][a];
-                self.nb[q][a] = if l != NONE { l } else { q as u32 };
-                self.nb[q][a + 3] = if h != NONE { h } else { q as u32 };
-                self.off[q][a] = self.alo[q][a] as f32;
-                self.off[q][a + 3] = self.ahi[q][a] as f32;
+        let (alo, ahi) = (&self.alo, &self.ahi);
+        exec.chunks_mut2(&mut self.nb, &mut self.off, VCHUNK, |s, nc, oc| {
+            for (o, (nb, off)) in nc.iter_mut().zip(oc).enumerate() {
+                let q = s + o;
+                for a in 0..3 {
+                    let (l, h) = (lo[q][a], hi[q][a]);
+                    nb[a] = if l != NONE { l } else { q as u32 };
+                    nb[a + 3] = if h != NONE { h } else { q as u32 };
+                    off[a] = alo[q][a] as f32;
+                    off[a + 3] = ahi[q][a] as f32;
+                }
             }
-        }
+        });
         let mut mgrid = std::mem::take(&mut self.mg);
         if mg {
             mgrid.build(
@@ -242,13 +264,13 @@ impl PressureSolver {
                     n: dims.n,
                     nred,
                     cells: &self.cells,
-                    compact: &compact,
+                    compact,
                     diag: &self.diag,
                     lo: &self.lo,
                     hi: &self.hi,
                     alo: &self.alo,
                     ahi: &self.ahi,
-                    kind: fine_kinds(exec, dims.n, &compact, pr.open),
+                    kind: fine_kinds(exec, dims.n, compact, pr.open),
                 },
             );
         } else {
@@ -257,18 +279,18 @@ impl PressureSolver {
 
         // Warm start from the last pressure, in solve units x = p dt / (rho dx).
         let to_x = (pr.dt / (pr.density * dims.dx)) as f64;
-        let mut x: Vec<f64> = self
-            .cells
-            .iter()
-            .enumerate()
-            .map(|(q, &c)| {
-                if self.diag[q] > 0.0 {
-                    self.pressure[c as usize] as f64 * to_x
-                } else {
-                    0.0
+        let mut x = vec![0.0f64; n];
+        {
+            let (cells, diag, pressure) = (&self.cells, &self.diag, &self.pressure);
+            exec.chunks_mut(&mut x, VCHUNK, |s, xc| {
+                for (o, v) in xc.iter_mut().enumerate() {
+                    let q = s + o;
+                    if diag[q] > 0.0 {
+                        *v = pressure[cells[q] as usize] as f64 * to_x;
+                    }
                 }
-            })
-            .collect();
+            });
+        }
         let stats = if mg {
             let mut pre = |r: &[f64], z: &mut [f64]| mgrid.apply(exec, r, z);
             self.pcg(exec, &b, &mut x, pr.tolerance, pr.max_iterations, &mut pre)
