@@ -522,7 +522,7 @@ impl FoamStage {
             // At the budget a birth takes the place of the particle nearest its end: a step can
             // bring at most the whole budget.
             let max = p.max_foam_particles as usize;
-            let (born, over) = spawn::spawn(frame, cam, &m, &tris, p, seed, self.steps, dt);
+            let (born, over) = spawn::spawn(exec, frame, cam, &m, &tris, p, seed, self.steps, dt);
             st.refused = u32::try_from(over).unwrap_or(u32::MAX);
             st.recycled = dissolve::make_room(&mut self.set, born.len(), max);
             if let Some(b) = self.baseline.as_mut() {

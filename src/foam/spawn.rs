@@ -16,8 +16,10 @@ use crate::frame::WaterFrame;
 use crate::math::camera::Camera;
 use crate::math::rng::{hash4, unit, unit3};
 use crate::math::Vec3;
+use crate::par::Exec;
 use crate::screen::candidates::ScreenTriangle;
 use crate::screen::ScreenMaps;
+use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
 
 /// Water density (kg/m^3) and surface tension of water against air (N/m) for the Weber number.
 pub const RHO: f32 = 1000.0;
@@ -38,8 +40,19 @@ pub fn potential(we: f32, we_min: f32, we_max: f32) -> f32 {
     ((we.min(we_max) - we.min(we_min)) / (we_max - we_min).max(1e-30)).clamp(0.0, 1.0)
 }
 
+/// One candidate triangle in 3D and the births it asks for.
+struct Tri {
+    w: [Vec3; 3],
+    n: u64,
+    crest: bool,
+}
+
+/// Triangles per task of the parallel form.
+const TRIS_PER_TASK: usize = 1024;
+
 #[allow(clippy::too_many_arguments)]
 pub fn spawn(
+    exec: &Exec,
     frame: &WaterFrame,
     cam: &Camera,
     m: &ScreenMaps,
@@ -60,15 +73,14 @@ pub fn spawn(
     let eye = cam.eye();
     let fwd = cam.forward_world();
     let per_volume = 1.0 / frame.particle_volume();
-    let mut out = Vec::new();
-    let mut over = 0u64;
-    let mut misses_left = (room as u64).saturating_add(tris.len() as u64);
-    'tris: for (ti, t) in tris.iter().enumerate() {
+    let misses = (room as u64).saturating_add(tris.len() as u64);
+    // Eq. 7-8 and the Weber number: the triangle in 3D and its births.
+    let prepare = |ti: usize, t: &ScreenTriangle| -> Option<Tri> {
         let w =
             t.v.map(|q| cam.unproject(&Vec3::new(q[0] * h, q[1] * h, q[2])));
         let area = 0.5 * (w[1] - w[0]).cross(&(w[2] - w[0])).norm();
         if !(area > 0.0 && area.is_finite()) {
-            continue;
+            return None;
         }
         let c = (w[0] + w[1] + w[2]) / 3.0;
         let u = frame.velocity_field.sample(&c);
@@ -78,33 +90,86 @@ pub fn spawn(
         let whole = expect.floor();
         let h0 = hash4(seed, STREAM, step, ti as u64);
         let n = (whole as u64).saturating_add(u64::from(unit(h0) < expect - whole));
-        for s in 0..n {
+        Some(Tri {
+            w,
+            n,
+            crest: t.crest,
+        })
+    };
+    // Birth `s` of triangle `ti`, None when it lands out of view.
+    let draw = |ti: usize, s: u64, t: &Tri| -> Option<Birth> {
+        let hs = hash4(seed, STREAM + 1, step, ((ti as u64) << 20) | s);
+        let [r1, r2, r3] = unit3(hs);
+        let a = r1.sqrt();
+        let w = &t.w;
+        let mut x = w[0] * (1.0 - a) + w[1] * (a * (1.0 - r2)) + w[2] * (a * r2);
+        let ray = if cam.is_perspective() {
+            (x - eye).normalize()
+        } else {
+            fwd
+        };
+        x += ray * ((2.0 * r3 - 1.0) * r);
+        cam.sees(&x).then(|| Birth {
+            x,
+            v: frame.velocity_field.sample(&x),
+            label: if t.crest { WAVE } else { SURFACE },
+        })
+    };
+    // Over the workers, the triangles in tasks: the same births in the same order as one pass
+    // when neither the budget nor the misses' bound binds (fewer than `room` births, at most
+    // `misses` misses: counted across the tasks, which stop once either is passed). When one
+    // binds, the serial pass below says which births are made.
+    if exec.threads() > 1 && room > 0 && tris.len() > TRIS_PER_TASK {
+        let (born, missed) = (AtomicUsize::new(0), AtomicU64::new(0));
+        let parts = exec.map_ranges(tris.len(), TRIS_PER_TASK, |range| {
+            let mut out = Vec::new();
+            for ti in range {
+                let Some(t) = prepare(ti, &tris[ti]) else {
+                    continue;
+                };
+                for s in 0..t.n {
+                    match draw(ti, s, &t) {
+                        Some(b) => {
+                            if born.fetch_add(1, Ordering::Relaxed) + 1 >= room {
+                                return None;
+                            }
+                            out.push(b);
+                        }
+                        None => {
+                            if missed.fetch_add(1, Ordering::Relaxed) + 1 > misses {
+                                return None;
+                            }
+                        }
+                    }
+                }
+            }
+            Some(out)
+        });
+        if let Some(parts) = parts.into_iter().collect::<Option<Vec<_>>>() {
+            return (parts.concat(), 0);
+        }
+    }
+    let mut out = Vec::new();
+    let mut over = 0u64;
+    let mut misses_left = misses;
+    'tris: for (ti, t) in tris.iter().enumerate() {
+        let Some(t) = prepare(ti, t) else {
+            continue;
+        };
+        for s in 0..t.n {
             if out.len() >= room {
-                over = over.saturating_add(n - s);
+                over = over.saturating_add(t.n - s);
                 break;
             }
-            let hs = hash4(seed, STREAM + 1, step, ((ti as u64) << 20) | s);
-            let [r1, r2, r3] = unit3(hs);
-            let a = r1.sqrt();
-            let mut x = w[0] * (1.0 - a) + w[1] * (a * (1.0 - r2)) + w[2] * (a * r2);
-            let ray = if cam.is_perspective() {
-                (x - eye).normalize()
-            } else {
-                fwd
-            };
-            x += ray * ((2.0 * r3 - 1.0) * r);
-            if !cam.sees(&x) {
-                if misses_left == 0 {
-                    break 'tris;
+            match draw(ti, s, &t) {
+                Some(b) => out.push(b),
+                None => {
+                    if misses_left == 0 {
+                        break 'tris;
+                    }
+                    misses_left -= 1;
                 }
-                misses_left -= 1;
-                continue;
             }
-            out.push(Birth {
-                x,
-                v: frame.velocity_field.sample(&x),
-                label: if t.crest { WAVE } else { SURFACE },
-            });
         }
     }
     (out, over)
@@ -130,7 +195,17 @@ mod tests {
                 max_foam_particles: room,
                 ..Default::default()
             };
-            let out = spawn(&frame(), &ortho(64), &m, &tris, &p, 0, 0, 0.01);
+            let out = spawn(
+                &Exec::new(1).unwrap(),
+                &frame(),
+                &ortho(64),
+                &m,
+                &tris,
+                &p,
+                0,
+                0,
+                0.01,
+            );
             tx.send(out).ok();
         });
         rx.recv_timeout(Duration::from_secs(60))
@@ -156,5 +231,68 @@ mod tests {
             over > 0,
             "a half-screen triangle of fast water asks for more than 100"
         );
+    }
+
+    /// Over two workers the triangles give the births of one pass, in its order, and the same
+    /// count refused: with room to spare, with the budget binding, and with most draws out of
+    /// view (the misses' bound binding).
+    #[test]
+    fn two_workers_spawn_what_one_does() {
+        let mut tris = Vec::new();
+        for i in 0..3000u32 {
+            let (x, y) = ((i * 37 % 61) as f32, (i * 53 % 59) as f32);
+            // Every fifth triangle reaches past the view's edge.
+            let d = if i % 5 == 0 { 40.0 } else { 2.5 };
+            tris.push(ScreenTriangle {
+                v: [[x, y, 1.0], [x + d, y, 1.0], [x, y + d, 1.0]],
+                crest: i % 3 == 0,
+            });
+        }
+        // Inside the view: no draw misses.
+        let inside: Vec<ScreenTriangle> = (0..3000u32)
+            .map(|i| {
+                let (x, y) = (4.0 + (i * 37 % 53) as f32, 4.0 + (i * 53 % 51) as f32);
+                ScreenTriangle {
+                    v: [[x, y, 1.0], [x + 2.0, y, 1.0], [x, y + 2.0, 1.0]],
+                    crest: i % 3 == 0,
+                }
+            })
+            .collect();
+        let far: Vec<ScreenTriangle> = (0..3000)
+            .map(|i| ScreenTriangle {
+                v: [[1e4 + i as f32, 0.0, 1.0], [2e4, 0.0, 1.0], [1e4, 1e4, 1.0]],
+                crest: false,
+            })
+            .collect();
+        let m = ScreenMaps {
+            spacing: 1.0,
+            ..Default::default()
+        };
+        let key = |b: &Birth| (b.x.map(f32::to_bits), b.v.map(f32::to_bits), b.label);
+        for (name, tris, room) in [
+            ("room to spare", &tris, 10_000_000u32),
+            ("budget binding", &inside, 500),
+            ("out of view", &far, 10),
+        ] {
+            let p = FoamParams {
+                max_foam_particles: room,
+                ..Default::default()
+            };
+            let run = |workers| {
+                let e = Exec::new(workers).unwrap();
+                let (born, over) = spawn(&e, &frame(), &ortho(64), &m, tris, &p, 3, 7, 0.01);
+                (born.iter().map(key).collect::<Vec<_>>(), over)
+            };
+            let one = run(1);
+            if name != "out of view" {
+                assert!(
+                    one.0.len() > 1000.min(room as usize - 1),
+                    "{name}: {} births",
+                    one.0.len()
+                );
+            }
+            assert_eq!(one, run(2), "{name}");
+            assert_eq!(one, run(3), "{name}");
+        }
     }
 }
