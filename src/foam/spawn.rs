@@ -19,7 +19,7 @@ use crate::math::Vec3;
 use crate::par::Exec;
 use crate::screen::candidates::ScreenTriangle;
 use crate::screen::ScreenMaps;
-use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
 
 /// Water density (kg/m^3) and surface tension of water against air (N/m) for the Weber number.
 pub const RHO: f32 = 1000.0;
@@ -117,10 +117,11 @@ pub fn spawn(
     };
     // Over the workers, the triangles in tasks: the same births in the same order as one pass
     // when neither the budget nor the misses' bound binds (fewer than `room` births, at most
-    // `misses` misses: counted across the tasks, which stop once either is passed). When one
-    // binds, the serial pass below says which births are made.
+    // `misses` misses, counted across the tasks). A task that reaches either stops them all, and
+    // the serial pass below says which births are made.
     if exec.threads() > 1 && room > 0 && tris.len() > TRIS_PER_TASK {
         let (born, missed) = (AtomicUsize::new(0), AtomicU64::new(0));
+        let stop = AtomicBool::new(false);
         let parts = exec.map_ranges(tris.len(), TRIS_PER_TASK, |range| {
             let mut out = Vec::new();
             for ti in range {
@@ -128,18 +129,19 @@ pub fn spawn(
                     continue;
                 };
                 for s in 0..t.n {
-                    match draw(ti, s, &t) {
+                    if stop.load(Ordering::Relaxed) {
+                        return None;
+                    }
+                    let bound = match draw(ti, s, &t) {
                         Some(b) => {
-                            if born.fetch_add(1, Ordering::Relaxed) + 1 >= room {
-                                return None;
-                            }
                             out.push(b);
+                            born.fetch_add(1, Ordering::Relaxed) + 1 >= room
                         }
-                        None => {
-                            if missed.fetch_add(1, Ordering::Relaxed) + 1 > misses {
-                                return None;
-                            }
-                        }
+                        None => missed.fetch_add(1, Ordering::Relaxed) + 1 > misses,
+                    };
+                    if bound {
+                        stop.store(true, Ordering::Relaxed);
+                        return None;
                     }
                 }
             }
@@ -233,9 +235,10 @@ mod tests {
         );
     }
 
-    /// Over two workers the triangles give the births of one pass, in its order, and the same
-    /// count refused: with room to spare, with the budget binding, and with most draws out of
-    /// view (the misses' bound binding).
+    /// Over two and three workers the triangles give the births of one pass, in its order, and
+    /// the same count refused: with room to spare, with the budget binding, at the budget's edge
+    /// (room for one more birth than are asked for, and for exactly as many), and with every draw
+    /// out of view (the misses' bound binding).
     #[test]
     fn two_workers_spawn_what_one_does() {
         let mut tris = Vec::new();
@@ -291,8 +294,38 @@ mod tests {
                     one.0.len()
                 );
             }
+            if name == "budget binding" {
+                assert!(one.1 > 0, "the budget did not bind");
+            }
             assert_eq!(one, run(2), "{name}");
             assert_eq!(one, run(3), "{name}");
+        }
+        // At the budget's edge: `asked` births with room to spare, then room for asked + 1 (the
+        // tasks' pass stands) and for exactly asked (the serial pass decides).
+        let params = |room: usize| FoamParams {
+            max_foam_particles: room as u32,
+            ..Default::default()
+        };
+        let run = |workers, room| {
+            let e = Exec::new(workers).unwrap();
+            let (born, over) = spawn(
+                &e,
+                &frame(),
+                &ortho(64),
+                &m,
+                &inside,
+                &params(room),
+                3,
+                7,
+                0.01,
+            );
+            (born.iter().map(key).collect::<Vec<_>>(), over)
+        };
+        let asked = run(1, 10_000_000).0.len();
+        for room in [asked + 1, asked] {
+            let one = run(1, room);
+            assert_eq!((one.0.len(), one.1), (asked, 0), "room {room}");
+            assert_eq!(one, run(2, room), "room {room}");
         }
     }
 }
