@@ -272,24 +272,24 @@ mod tests {
             ..Default::default()
         };
         let key = |b: &Birth| (b.x.map(f32::to_bits), b.v.map(f32::to_bits), b.label);
+        let run = |workers, tris: &[ScreenTriangle], room: usize| {
+            let p = FoamParams {
+                max_foam_particles: room as u32,
+                ..Default::default()
+            };
+            let e = Exec::new(workers).unwrap();
+            let (born, over) = spawn(&e, &frame(), &ortho(64), &m, tris, &p, 3, 7, 0.01);
+            (born.iter().map(key).collect::<Vec<_>>(), over)
+        };
         for (name, tris, room) in [
-            ("room to spare", &tris, 10_000_000u32),
+            ("room to spare", &tris, 10_000_000usize),
             ("budget binding", &inside, 500),
             ("out of view", &far, 10),
         ] {
-            let p = FoamParams {
-                max_foam_particles: room,
-                ..Default::default()
-            };
-            let run = |workers| {
-                let e = Exec::new(workers).unwrap();
-                let (born, over) = spawn(&e, &frame(), &ortho(64), &m, tris, &p, 3, 7, 0.01);
-                (born.iter().map(key).collect::<Vec<_>>(), over)
-            };
-            let one = run(1);
+            let one = run(1, tris, room);
             if name != "out of view" {
                 assert!(
-                    one.0.len() > 1000.min(room as usize - 1),
+                    one.0.len() > 1000.min(room - 1),
                     "{name}: {} births",
                     one.0.len()
                 );
@@ -297,35 +297,16 @@ mod tests {
             if name == "budget binding" {
                 assert!(one.1 > 0, "the budget did not bind");
             }
-            assert_eq!(one, run(2), "{name}");
-            assert_eq!(one, run(3), "{name}");
+            assert_eq!(one, run(2, tris, room), "{name}");
+            assert_eq!(one, run(3, tris, room), "{name}");
         }
         // At the budget's edge: `asked` births with room to spare, then room for asked + 1 (the
         // tasks' pass stands) and for exactly asked (the serial pass decides).
-        let params = |room: usize| FoamParams {
-            max_foam_particles: room as u32,
-            ..Default::default()
-        };
-        let run = |workers, room| {
-            let e = Exec::new(workers).unwrap();
-            let (born, over) = spawn(
-                &e,
-                &frame(),
-                &ortho(64),
-                &m,
-                &inside,
-                &params(room),
-                3,
-                7,
-                0.01,
-            );
-            (born.iter().map(key).collect::<Vec<_>>(), over)
-        };
-        let asked = run(1, 10_000_000).0.len();
+        let asked = run(1, &inside, 10_000_000).0.len();
         for room in [asked + 1, asked] {
-            let one = run(1, room);
+            let one = run(1, &inside, room);
             assert_eq!((one.0.len(), one.1), (asked, 0), "room {room}");
-            assert_eq!(one, run(2, room), "room {room}");
+            assert_eq!(one, run(2, &inside, room), "room {room}");
         }
     }
 }

@@ -160,9 +160,8 @@ impl PressureSolver {
         self.alo.resize(n, [0.0; 3]);
         let mut b = vec![0.0f64; n];
         let (cells, compact) = (&self.cells, &compact);
-        // The two faces of unknown q's cell along axis a (low, high).
-        let faces = |q: usize, a: usize| {
-            let ijk = dims.ijk(cells[q] as usize);
+        // The two faces of cell ijk along axis a (low, high).
+        let faces = |ijk: [usize; 3], a: usize| {
             let f = dims.face_n(a);
             let fl = ijk[0] + f[0] * (ijk[1] + f[1] * ijk[2]);
             (fl, fl + [1, f[0], f[0] * f[1]][a])
@@ -183,7 +182,7 @@ impl PressureSolver {
                     *lo = [NONE; 3];
                     *hi = [NONE; 3];
                     for a in 0..3 {
-                        let (fl, fh) = faces(q, a);
+                        let (fl, fh) = faces(ijk, a);
                         let w = pr.open[a][fl];
                         if w > 0.0 && ijk[a] > 0 {
                             let nc = c - strides[a];
@@ -219,8 +218,9 @@ impl PressureSolver {
             |s, lc, hc, bc| {
                 for (o, ((alo, ahi), bq)) in lc.iter_mut().zip(hc).zip(bc).enumerate() {
                     let q = s + o;
+                    let ijk = dims.ijk(cells[q] as usize);
                     for a in 0..3 {
-                        let (fl, fh) = faces(q, a);
+                        let (fl, fh) = faces(ijk, a);
                         alo[a] = if lo[q][a] != NONE {
                             -(pr.open[a][fl] as f64)
                         } else {
@@ -233,7 +233,6 @@ impl PressureSolver {
                         };
                     }
                     *bq = if diag[q] > 0.0 {
-                        let ijk = dims.ijk(cells[q] as usize);
                         -outflow(dims, u, pr.open, pr.solid_vel, ijk[0], ijk[1], ijk[2])
                     } else {
                         0.0
