@@ -51,7 +51,7 @@
 use crate::frame::WaterFrame;
 use crate::math::Vec3;
 use crate::neighbors::{NeighborGrid, LANES};
-use crate::par::{Exec, CHUNK};
+use crate::par::{par_copy, Exec, CHUNK};
 use multiversion::multiversion;
 
 /// Settings of the angular stage.
@@ -107,6 +107,8 @@ pub struct AngularStage {
     pub omega: Vec<Vec3>,
     /// Particles with an id at or above this are new since the last step.
     watermark: u64,
+    /// Scratch: L before the new particles' interpolation (contents stale between steps).
+    l_old: Vec<Vec3>,
 }
 
 impl AngularStage {
@@ -150,7 +152,9 @@ impl AngularStage {
             if near.is_empty() {
                 near = m;
             } else {
-                near.iter_mut().zip(m).for_each(|(a, b)| *a |= b);
+                exec.chunks_mut(&mut near, CHUNK, |s, c| {
+                    c.iter_mut().zip(&m[s..]).for_each(|(a, b)| *a |= b)
+                });
             }
         }
         let active = |x: &Vec3| !near.is_empty() && near[grid.cell_index(x)];
@@ -159,9 +163,13 @@ impl AngularStage {
         let ids = frame.ids;
         let mark = self.watermark;
         // New particles: L from the old neighbours (weighted mean), before the torque.
-        let has_new = ids.iter().any(|&id| id >= mark) && mark > 0;
+        let has_new = mark > 0
+            && exec
+                .map_ranges(ids.len(), CHUNK, |r| ids[r].iter().any(|&id| id >= mark))
+                .contains(&true);
         if has_new {
-            let l_old = l.to_vec();
+            par_copy(exec, &mut self.l_old, l);
+            let l_old = &self.l_old;
             exec.chunks_mut(l, CHUNK, |s, c| {
                 for (o, li) in c.iter_mut().enumerate() {
                     let i = s + o;
@@ -221,7 +229,13 @@ impl AngularStage {
                 *w = l[s + o] * inv_i;
             }
         });
-        self.watermark = ids.iter().copied().max().map_or(mark, |m| m + 1).max(mark);
+        let top = exec.map_ranges(ids.len(), CHUNK, |r| ids[r].iter().copied().max());
+        self.watermark = top
+            .into_iter()
+            .flatten()
+            .max()
+            .map_or(mark, |m| m + 1)
+            .max(mark);
     }
 
     /// Eq. 14-15 on foam velocities `v` (v_f*, after the per-kind advection), as `apply` says for

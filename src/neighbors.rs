@@ -3,7 +3,7 @@
 //! so queries visit neighbours in a fixed order (deterministic for any worker count).
 
 use crate::math::Vec3;
-use crate::par::{Exec, CHUNK};
+use crate::par::Exec;
 use multiversion::multiversion;
 
 /// Width of the blocks in which neighbourhood sums run over a slot range (`runs`): each
@@ -95,31 +95,29 @@ impl NeighborGrid {
             h,
             inv_h: 1.0 / h,
             n,
-            start: vec![0; n[0] * n[1] * n[2] + 1],
-            items: vec![0; points.len()],
+            // Zeroed over the workers (a serial fill of a large buffer is a memset on one core).
+            start: exec.collect_vec(n[0] * n[1] * n[2] + 1, |_| 0),
+            items: exec.collect_vec(points.len(), |_| 0),
             pos: Default::default(),
         };
         let active = near.map(|(sets, r)| {
-            let mut m = vec![false; g.start.len() - 1];
+            let mut m = exec.collect_vec(g.start.len() - 1, |_| false);
             for pts in sets {
                 g.mark(exec, &mut m, pts, r);
             }
             m
         });
-        let mut keys = vec![0u32; points.len()];
-        {
+        let keys: Vec<u32> = {
             let gr = &g;
             let act = active.as_deref();
-            exec.chunks_mut(&mut keys, CHUNK, |s, c| {
-                for (o, k) in c.iter_mut().enumerate() {
-                    let cell = gr.cell_of(&points[s + o]);
-                    *k = match act {
-                        Some(a) if !a[cell] => u32::MAX,
-                        _ => cell as u32,
-                    };
+            exec.collect_vec(points.len(), |i| {
+                let cell = gr.cell_of(&points[i]);
+                match act {
+                    Some(a) if !a[cell] => u32::MAX,
+                    _ => cell as u32,
                 }
-            });
-        }
+            })
+        };
         for &k in &keys {
             if k != u32::MAX {
                 g.start[k as usize + 1] += 1;
@@ -155,13 +153,13 @@ impl NeighborGrid {
     /// result is the same for any worker count).
     fn mark(&self, exec: &Exec, m: &mut [bool], pts: &[Vec3], radius: f32) {
         let reach = self.reach(radius);
-        let mut seed = vec![false; m.len()];
+        let mut seed = exec.collect_vec(m.len(), |_| false);
         for p in pts {
             seed[self.cell_of(p)] = true;
         }
         let [nx, ny, nz] = self.n;
         let layer = nx * ny;
-        let mut next = vec![false; m.len()];
+        let mut next = exec.collect_vec(m.len(), |_| false);
         // x: along each row, a running count of seeds in the window [i - reach, i + reach].
         exec.chunks_mut(&mut next, layer, |s, c| {
             for (r, row) in c.chunks_mut(nx).enumerate() {
@@ -229,7 +227,7 @@ impl NeighborGrid {
 
     /// Flags every cell within `radius` of any of `pts` (for working only where something is).
     pub fn cells_near(&self, exec: &Exec, pts: &[Vec3], radius: f32) -> Vec<bool> {
-        let mut m = vec![false; self.start.len() - 1];
+        let mut m = exec.collect_vec(self.start.len() - 1, |_| false);
         self.mark(exec, &mut m, pts, radius);
         m
     }
@@ -279,14 +277,10 @@ impl NeighborGrid {
         exec: &Exec,
         f: impl Fn(usize) -> T + Sync,
     ) -> Vec<T> {
-        let mut out = vec![T::default(); self.items.len() + LANES];
         let items = &self.items;
-        exec.chunks_mut(&mut out[..items.len()], CHUNK, |s, c| {
-            for (o, x) in c.iter_mut().enumerate() {
-                *x = f(items[s + o] as usize);
-            }
-        });
-        out
+        exec.collect_vec(items.len() + LANES, |q| {
+            items.get(q).map_or(T::default(), |&j| f(j as usize))
+        })
     }
 
     /// Coordinates in slot order, one array per axis (`gather_by`'s padding).

@@ -278,6 +278,15 @@ impl Exec {
         }
     }
 
+    /// `(0..n).map(f).collect()` with the elements made over the workers, each written once in
+    /// place (no serial fill of a buffer first); the same vector for any worker count.
+    pub fn collect_vec<T: Send>(&self, n: usize, f: impl Fn(usize) -> T + Sync + Send) -> Vec<T> {
+        match &self.pool {
+            Some(p) => p.install(|| (0..n).into_par_iter().with_min_len(CHUNK).map(f).collect()),
+            None => (0..n).map(f).collect(),
+        }
+    }
+
     /// `f(range)` for consecutive ranges of `chunk` indices covering `0..n`; results in range order.
     pub fn map_ranges<R: Send>(
         &self,
@@ -301,6 +310,43 @@ impl Exec {
             Some(p) => p.install(|| items.into_par_iter().for_each(f)),
             None => items.into_iter().for_each(f),
         }
+    }
+
+    /// `map_tasks` for tasks of uneven size: they are handed out one at a time, the costliest
+    /// first (`cost[i]`, an estimate), so that no worker is left alone with a large one at the
+    /// end. Results in index order, the same as `map_tasks` gives.
+    pub fn map_tasks_by_cost<R: Send>(
+        &self,
+        cost: &[u64],
+        f: impl Fn(usize) -> R + Sync + Send,
+    ) -> Vec<R> {
+        let n = cost.len();
+        let Some(p) = &self.pool else {
+            return (0..n).map(f).collect();
+        };
+        let mut order: Vec<usize> = (0..n).collect();
+        order.sort_by_key(|&i| std::cmp::Reverse(cost[i]));
+        let next = AtomicUsize::new(0);
+        // One taker a worker; each takes the next task in `order` until none is left.
+        let taken: Vec<Vec<(usize, R)>> = p.install(|| {
+            (0..self.threads)
+                .into_par_iter()
+                .map(|_| {
+                    let mut mine = Vec::new();
+                    while let Some(&i) = order.get(next.fetch_add(1, Ordering::Relaxed)) {
+                        mine.push((i, f(i)));
+                    }
+                    mine
+                })
+                .collect()
+        });
+        let mut out: Vec<Option<R>> = (0..n).map(|_| None).collect();
+        for (i, r) in taken.into_iter().flatten() {
+            out[i] = Some(r);
+        }
+        out.into_iter()
+            .map(|r| r.expect("every task is taken once"))
+            .collect()
     }
 
     /// `f(i)` for each `i` in `0..n`, results in order (for coarse tasks such as slabs or tiles).
@@ -361,6 +407,13 @@ impl Drop for SetOnDrop<'_> {
     fn drop(&mut self) {
         self.0.store(true, Ordering::Release);
     }
+}
+
+/// `dst = src` with the copy cut into chunks over the workers (reusing `dst`'s buffer; not
+/// cleared first: the copy overwrites all of it, and a serial fill would cost a pass of its own).
+pub fn par_copy<T: Copy + Send + Sync + Default>(exec: &Exec, dst: &mut Vec<T>, src: &[T]) {
+    dst.resize(src.len(), T::default());
+    exec.chunks_mut(dst, CHUNK, |s, c| c.copy_from_slice(&src[s..s + c.len()]));
 }
 
 /// Reorders `v` by `perm` (new[i] = old[perm[i]]), gathering into `spare` and swapping it in: no
@@ -441,6 +494,27 @@ mod tests {
         let (s1, f1) = run(1);
         assert_eq!((s1.clone(), f1.clone()), run(3));
         assert_eq!(f1, (0..50).map(|i| i * 1000).collect::<Vec<_>>());
+    }
+
+    /// Tasks handed out costliest first still give their results in index order, each task run
+    /// once, inside `install` and outside it (uneven costs, ties, a single task, none).
+    #[test]
+    fn tasks_by_cost_come_back_in_index_order() {
+        for n in [0usize, 1, 7, 130] {
+            let cost: Vec<u64> = (0..n).map(|i| ((i * 37) % 11) as u64 * 100).collect();
+            let want: Vec<u64> = (0..n).map(|i| (i as u64) * 3 + 1).collect();
+            for workers in [1, 2, 3] {
+                let e = Exec::new(workers).unwrap();
+                let runs: Vec<AtomicUsize> = (0..n).map(|_| AtomicUsize::new(0)).collect();
+                let task = |i: usize| {
+                    runs[i].fetch_add(1, Ordering::Relaxed);
+                    (i as u64) * 3 + 1
+                };
+                assert_eq!(e.map_tasks_by_cost(&cost, task), want, "{workers} workers");
+                assert_eq!(e.install(|| e.map_tasks_by_cost(&cost, task)), want);
+                assert!(runs.iter().all(|r| r.load(Ordering::Relaxed) == 2));
+            }
+        }
     }
 
     /// `install` returns `f`'s result, its loops give the serial results, and it returns

@@ -7,7 +7,7 @@ use super::ScreenMaps;
 use crate::frame::WaterFrame;
 use crate::math::camera::Camera;
 use crate::math::Vec3;
-use crate::par::{Exec, CHUNK};
+use crate::par::Exec;
 
 const TILE: usize = 32;
 
@@ -33,40 +33,39 @@ pub fn splat(
     let p = &cam.clip_from_world;
     // Eq. 3: r_x = r W |(p11, p12, p13)| / w, here with the NDC half-width (W / 2 pixels) and in nodes.
     let row0 = Vec3::new(p[(0, 0)], p[(0, 1)], p[(0, 2)]).norm();
-    let mut proj = vec![Proj::default(); frame.len()];
     let xs = frame.positions;
     // Particles deep inside the water cannot be the nearest surface: skip them when the water
     // says which are near the surface.
     let hint = frame.near_surface;
     let use_hint = hint.len() == xs.len();
-    exec.chunks_mut(&mut proj, CHUNK, |s, c| {
-        for (o, out) in c.iter_mut().enumerate() {
-            if use_hint && !hint[s + o] {
-                continue;
-            }
-            let x = &xs[s + o];
-            let Some(sc) = cam.project(x) else { continue };
-            let clip_w = if cam.is_perspective() {
-                cam.clip(x).w
-            } else {
-                1.0
-            };
-            let rp = radius * w as f32 * row0 / (2.0 * clip_w) / spacing;
-            let (gx, gy) = (sc.x / spacing, sc.y / spacing);
-            if gx + rp < 0.0
-                || gy + rp < 0.0
-                || gx - rp > nx as f32
-                || gy - rp > ny as f32
-                || sc.z <= 0.0
-            {
-                continue;
-            }
-            *out = Proj {
-                x: gx,
-                y: gy,
-                z: sc.z,
-                r: rp.max(0.5),
-            };
+    let proj: Vec<Proj> = exec.collect_vec(frame.len(), |i| {
+        if use_hint && !hint[i] {
+            return Proj::default();
+        }
+        let x = &xs[i];
+        let Some(sc) = cam.project(x) else {
+            return Proj::default();
+        };
+        let clip_w = if cam.is_perspective() {
+            cam.clip(x).w
+        } else {
+            1.0
+        };
+        let rp = radius * w as f32 * row0 / (2.0 * clip_w) / spacing;
+        let (gx, gy) = (sc.x / spacing, sc.y / spacing);
+        if gx + rp < 0.0
+            || gy + rp < 0.0
+            || gx - rp > nx as f32
+            || gy - rp > ny as f32
+            || sc.z <= 0.0
+        {
+            return Proj::default();
+        }
+        Proj {
+            x: gx,
+            y: gy,
+            z: sc.z,
+            r: rp.max(0.5),
         }
     });
     // Bin (particle, tile) pairs by tile with a parallel counting sort (few tiles, so a histogram
@@ -98,22 +97,21 @@ pub fn splat(
         }
         h
     });
-    // Offsets: tile-major, then chunk order.
-    let mut start = vec![0u32; nt + 1];
-    for t in 0..nt {
-        start[t + 1] = start[t] + hist.iter().map(|h| h[t]).sum::<u32>();
-    }
-    let mut chunk_off = vec![vec![0u32; nt]; hist.len()];
-    for t in 0..nt {
-        let mut o = start[t];
-        for (c, h) in hist.iter().enumerate() {
-            chunk_off[c][t] = o;
-            o += h[t];
-        }
-    }
-    let parts: Vec<Vec<(u32, u32)>> = exec.map_ranges(proj.len(), BIN, |r| {
-        let mut off = chunk_off[r.start / BIN].clone();
-        let mut out = Vec::with_capacity(r.len());
+    // Each chunk's pairs sorted by tile (its own offsets, `local[c][t]..local[c][t + 1]`): a
+    // tile's list is its pieces in chunk order, so in particle order.
+    let local: Vec<Vec<u32>> = hist
+        .iter()
+        .map(|h| {
+            let mut o = vec![0u32; nt + 1];
+            for t in 0..nt {
+                o[t + 1] = o[t] + h[t];
+            }
+            o
+        })
+        .collect();
+    let parts: Vec<Vec<u32>> = exec.map_ranges(proj.len(), BIN, |r| {
+        let mut off = local[r.start / BIN].clone();
+        let mut out = vec![0u32; off[nt] as usize];
         for pi in r {
             let q = &proj[pi];
             if q.r > 0.0 {
@@ -121,7 +119,7 @@ pub fn splat(
                 for j in c..=d {
                     for i in a..=b {
                         let t = i + tx * j;
-                        out.push((off[t], pi as u32));
+                        out[off[t] as usize] = pi as u32;
                         off[t] += 1;
                     }
                 }
@@ -129,21 +127,23 @@ pub fn splat(
         }
         out
     });
-    let mut items = vec![0u32; start[nt] as usize];
-    for part in parts {
-        for (slot, pi) in part {
-            items[slot as usize] = pi;
-        }
-    }
     let acc = frame.accelerations;
-    let tiles: Vec<(Vec<f32>, Vec<f32>, Vec<u32>)> = exec.map_tasks(nt, |t| {
+    // A tile costs about its items: the water is often in a few of them.
+    let cost: Vec<u64> = (0..nt)
+        .map(|t| local.iter().map(|o| (o[t + 1] - o[t]) as u64).sum())
+        .collect();
+    let tiles: Vec<(Vec<f32>, Vec<f32>, Vec<u32>)> = exec.map_tasks_by_cost(&cost, |t| {
         let (ti, tj) = (t % tx, t / tx);
         let (i0, j0) = (ti * TILE, tj * TILE);
         let (w_t, h_t) = (TILE.min(nx - i0), TILE.min(ny - j0));
         let mut z = vec![f32::INFINITY; w_t * h_t];
         let mut d = vec![0.0f32; w_t * h_t];
         let mut own = vec![u32::MAX; w_t * h_t];
-        for &pi in &items[start[t] as usize..start[t + 1] as usize] {
+        let items = parts
+            .iter()
+            .zip(&local)
+            .flat_map(|(part, o)| &part[o[t] as usize..o[t + 1] as usize]);
+        for &pi in items {
             let q = proj[pi as usize];
             let lo_i = ((q.x - q.r).ceil().max(i0 as f32) as usize).max(i0);
             let hi_i = ((q.x + q.r).floor() as isize).min((i0 + w_t) as isize - 1);
@@ -173,26 +173,35 @@ pub fn splat(
         }
         (z, d, own)
     });
-    let mut m = ScreenMaps {
+    // The tiles into the maps, a band of tile rows (contiguous in the maps) at a time; every
+    // node is in one tile, so the fill values are all overwritten.
+    let nodes = nx * ny;
+    let mut depth = exec.collect_vec(nodes, |_| f32::INFINITY);
+    let mut accel = exec.collect_vec(nodes, |_| 0.0f32);
+    let mut owner = exec.collect_vec(nodes, |_| u32::MAX);
+    let band = TILE * nx;
+    exec.chunks_mut3(&mut depth, &mut accel, &mut owner, band, |s, zc, dc, oc| {
+        let tj = s / band;
+        for ti in 0..tx {
+            let (z, d, own) = &tiles[ti + tx * tj];
+            let i0 = ti * TILE;
+            let w_t = TILE.min(nx - i0);
+            for r in 0..z.len() / w_t {
+                let (g, l) = (i0 + nx * r, r * w_t);
+                zc[g..g + w_t].copy_from_slice(&z[l..l + w_t]);
+                dc[g..g + w_t].copy_from_slice(&d[l..l + w_t]);
+                oc[g..g + w_t].copy_from_slice(&own[l..l + w_t]);
+            }
+        }
+    });
+    ScreenMaps {
         nx,
         ny,
         spacing,
-        depth: vec![f32::INFINITY; nx * ny],
-        accel: vec![0.0; nx * ny],
-        owner: vec![u32::MAX; nx * ny],
-        curvature: vec![0.0; nx * ny],
-        candidates: vec![0; nx * ny],
-    };
-    for (t, (z, d, own)) in tiles.into_iter().enumerate() {
-        let (ti, tj) = (t % tx, t / tx);
-        let (i0, j0) = (ti * TILE, tj * TILE);
-        let w_t = TILE.min(nx - i0);
-        for (r, row) in z.chunks(w_t).enumerate() {
-            let g = i0 + nx * (j0 + r);
-            m.depth[g..g + w_t].copy_from_slice(row);
-            m.accel[g..g + w_t].copy_from_slice(&d[r * w_t..(r + 1) * w_t]);
-            m.owner[g..g + w_t].copy_from_slice(&own[r * w_t..(r + 1) * w_t]);
-        }
+        depth,
+        accel,
+        owner,
+        curvature: exec.collect_vec(nodes, |_| 0.0),
+        candidates: exec.collect_vec(nodes, |_| 0),
     }
-    m
 }

@@ -21,7 +21,7 @@ use crate::desc::{SimDesc, Transfer};
 use crate::error::{Error, ErrorKind, Result};
 use crate::math::rng::{hash4, stream, unit3};
 use crate::math::Vec3;
-use crate::par::{Exec, CHUNK};
+use crate::par::{par_copy, Exec, CHUNK};
 use emitters::{Emitter, KillRegion};
 use forces::ForceField;
 use grid::{Dims, Mac};
@@ -355,6 +355,7 @@ impl Flip {
                     &idx,
                     self.ppc,
                     self.separation,
+                    self.sort.spare_positions(),
                 );
                 tm.sources_ms += ms(t0);
             }
@@ -379,7 +380,12 @@ impl Flip {
                 }
                 tm.sources_ms += ms(t0);
             }
-            let fluid: Vec<bool> = (0..self.dims.cells()).map(|c| idx.count(c) > 0).collect();
+            let mut fluid = vec![false; self.dims.cells()];
+            exec.chunks_mut(&mut fluid, CHUNK, |s, c| {
+                for (o, f) in c.iter_mut().enumerate() {
+                    *f = idx.count(s + o) > 0;
+                }
+            });
 
             // Solid geometry on the grid.
             let t0 = Instant::now();
@@ -403,7 +409,9 @@ impl Flip {
 
             // Body forces, then projection into `grid`.
             let t0 = Instant::now();
-            self.grid.c.clone_from(&self.scratch.c);
+            for a in 0..3 {
+                par_copy(exec, &mut self.grid.c[a], &self.scratch.c[a]);
+            }
             self.apply_forces(exec, dt_s, sim_t);
             let phi = liquid_phi(
                 exec,

@@ -117,6 +117,14 @@ pub struct SortScratch {
     ids: Vec<u64>,
 }
 
+impl SortScratch {
+    /// The spare position-sized buffer (contents stale between sorts), for a pass that needs a
+    /// copy of the positions between two sorts.
+    pub fn spare_positions(&mut self) -> &mut Vec<Vec3> {
+        &mut self.v3
+    }
+}
+
 /// Particles of each cell: particles `start[c]..start[c + 1]` (after sorting) lie in cell `c`.
 #[derive(Clone, Debug, Default)]
 pub struct CellIndex {

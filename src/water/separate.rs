@@ -6,14 +6,15 @@
 use super::grid::Dims;
 use super::particles::{CellIndex, Particles};
 use crate::math::Vec3;
-use crate::par::{Exec, CHUNK};
+use crate::par::{par_copy, Exec, CHUNK};
 
 /// Neighbours a particle is pushed from, per particle of target density (`ppc`): 64 is 8 times
 /// the target in each of the 8 cells looked at, far above what FLIP keeps (the cap binds only in a
 /// pile, and keeps a step linear in the particles).
 pub const NEIGHBOUR_CAP: usize = 64;
 
-/// One separation pass on cell-sorted particles (which then need sorting again).
+/// One separation pass on cell-sorted particles (which then need sorting again). `old` is a
+/// scratch buffer for the positions before the pass (its contents are overwritten).
 pub fn separate(
     exec: &Exec,
     dims: &Dims,
@@ -21,23 +22,15 @@ pub fn separate(
     idx: &CellIndex,
     ppc: u32,
     relax: f32,
+    old: &mut Vec<Vec3>,
 ) {
     let n = dims.n;
     let dx = dims.dx;
     let r0 = dx / (ppc as f32).cbrt();
-    let x_old = p.x.clone();
+    par_copy(exec, old, &p.x);
     let (lo, hi) = (dims.origin, dims.max_corner());
     let wall = 1e-3 * dx;
-    let xo = &x_old;
-    let cell_of: Vec<u32> = {
-        let mut v = vec![0u32; p.len()];
-        for c in 0..dims.cells() {
-            for i in idx.range(c) {
-                v[i] = c as u32;
-            }
-        }
-        v
-    };
+    let xo = &*old;
     let count = |i: i64, j: i64, k: i64| -> u32 {
         if i < 0 || j < 0 || k < 0 || i >= n[0] as i64 || j >= n[1] as i64 || k >= n[2] as i64 {
             u32::MAX // walls count as full
@@ -48,8 +41,10 @@ pub fn separate(
     exec.chunks_mut(&mut p.x, CHUNK, |s, xc| {
         for (o, x) in xc.iter_mut().enumerate() {
             let i = s + o;
-            let c = cell_of[i] as usize;
-            let [ci, cj, ck] = dims.ijk(c);
+            let xi = xo[i];
+            // The cell the sort put it in (`idx` is of these positions).
+            let [ci, cj, ck] = dims.cell_of(&xi);
+            let c = dims.cell(ci, cj, ck);
             let (a, b, e) = (ci as i64, cj as i64, ck as i64);
             // Only cells more than a quarter over the target density are spread (counts a particle
             // or two off are noise; the reseeding keeps the density elsewhere).
@@ -63,7 +58,6 @@ pub fn separate(
             {
                 continue;
             }
-            let xi = xo[i];
             let g = dims.grid_coords(&xi);
             // The 2 x 2 x 2 cells that a ball of radius r0 = dx / ppc^(1/3) <= dx / 2 can reach.
             let side = |v: f32, ci: usize, na: usize| -> (usize, usize) {
@@ -159,7 +153,7 @@ mod tests {
         }
         assert!(600 > NEIGHBOUR_CAP * ppc as usize);
         let idx = sort_by_cell(&exec, &dims, &mut p);
-        separate(&exec, &dims, &mut p, &idx, ppc, 1.0);
+        separate(&exec, &dims, &mut p, &idx, ppc, 1.0, &mut Vec::new());
         let me = p.id.iter().position(|&i| i == 0).unwrap();
         // The push is capped at a quarter cell: 1.25 with the cap, 1.75 without.
         assert!(

@@ -6,7 +6,7 @@ use super::particles::Particles;
 use super::solids::Solid;
 use super::{emitters::Emitter, Flip, Geometry};
 use crate::math::Vec3;
-use crate::par::{Exec, CHUNK};
+use crate::par::{par_copy, Exec};
 use std::sync::Arc;
 
 /// Everything a step changes that a later step or a reader sees (scratch buffers excluded).
@@ -25,13 +25,6 @@ pub struct WaterUndo {
     steps: u64,
     host: Option<HostState>,
     host_radius: f32,
-}
-
-/// `dst = src` with the copy cut into chunks over the workers (reusing `dst`'s buffer; not
-/// cleared first: the copy overwrites all of it, and a serial fill would cost a pass of its own).
-pub(crate) fn par_copy<T: Copy + Send + Sync + Default>(exec: &Exec, dst: &mut Vec<T>, src: &[T]) {
-    dst.resize(src.len(), T::default());
-    exec.chunks_mut(dst, CHUNK, |s, c| c.copy_from_slice(&src[s..s + c.len()]));
 }
 
 /// Copies `src` into `dst`. `outputs`: v_prev, force and accel are moved to `dst` instead (by
