@@ -51,7 +51,7 @@
 use crate::frame::WaterFrame;
 use crate::math::Vec3;
 use crate::neighbors::{NeighborGrid, LANES};
-use crate::par::{par_copy, Exec, CHUNK};
+use crate::par::{Exec, CHUNK};
 use multiversion::multiversion;
 
 /// Settings of the angular stage.
@@ -107,8 +107,6 @@ pub struct AngularStage {
     pub omega: Vec<Vec3>,
     /// Particles with an id at or above this are new since the last step.
     watermark: u64,
-    /// Scratch: L before the new particles' interpolation (contents stale between steps).
-    l_old: Vec<Vec3>,
 }
 
 impl AngularStage {
@@ -168,31 +166,34 @@ impl AngularStage {
                 .map_ranges(ids.len(), CHUNK, |r| ids[r].iter().any(|&id| id >= mark))
                 .contains(&true);
         if has_new {
-            par_copy(exec, &mut self.l_old, l);
-            let l_old = &self.l_old;
-            exec.chunks_mut(l, CHUNK, |s, c| {
-                for (o, li) in c.iter_mut().enumerate() {
-                    let i = s + o;
-                    if ids[i] < mark || !active(&x[i]) {
-                        continue;
-                    }
-                    let (mut sum, mut wsum) = (Vec3::zeros(), 0.0f32);
-                    grid.for_each_candidate(&x[i], h, |j| {
-                        let j = j as usize;
-                        if ids[j] >= mark {
-                            return;
-                        }
-                        let w = kernel_q2((x[j] - x[i]).norm_squared() * inv_h2);
-                        sum += l_old[j] * w;
-                        wsum += w;
-                    });
-                    *li = if wsum > 0.0 {
-                        sum / wsum
-                    } else {
-                        Vec3::zeros()
-                    };
-                }
+            // Only new particles change and only old ones are read: the new values are found
+            // first, then written (no copy of L).
+            let lr = &*l;
+            let new_l: Vec<Vec<(usize, Vec3)>> = exec.map_ranges(ids.len(), CHUNK, |r| {
+                r.filter(|&i| ids[i] >= mark && active(&x[i]))
+                    .map(|i| {
+                        let (mut sum, mut wsum) = (Vec3::zeros(), 0.0f32);
+                        grid.for_each_candidate(&x[i], h, |j| {
+                            let j = j as usize;
+                            if ids[j] >= mark {
+                                return;
+                            }
+                            let w = kernel_q2((x[j] - x[i]).norm_squared() * inv_h2);
+                            sum += lr[j] * w;
+                            wsum += w;
+                        });
+                        let li = if wsum > 0.0 {
+                            sum / wsum
+                        } else {
+                            Vec3::zeros()
+                        };
+                        (i, li)
+                    })
+                    .collect()
             });
+            for (i, li) in new_l.into_iter().flatten() {
+                l[i] = li;
+            }
         }
         // Eq. 11 and Eq. 12, over the water in the grid's slot order (positions and forces
         // gathered once), the sums kept per lane (`neighbors::LANES`): sum W, sum W f, sum W r and
@@ -484,21 +485,27 @@ mod tests {
     /// along +eps (the water's own sense; the printed lever x_p - x_np gives -eps), by
     /// omega = (2/3) <|r|^2> / (k h^2) eps dt, <|r|^2> = 0.2727 h^2 the poly6-weighted mean of a
     /// full neighbourhood (int r^4 W / int r^2 W over the unit ball).
-    #[test]
-    fn torque_spins_particles_with_a_rigid_angular_acceleration() {
-        let exec = Exec::new(1).unwrap();
-        let s = 0.05f32;
-        let n = 20usize;
+    /// n^3 points at spacing s, each moved by up to jitter s / 2 along each axis.
+    fn lattice(n: usize, s: f32, jitter: f32) -> Vec<Vec3> {
         let mut x = Vec::new();
         for k in 0..n {
             for j in 0..n {
                 for i in 0..n {
                     let q = unit3(hash4(7, i as u64, j as u64, k as u64));
-                    let jitter = Vec3::new(q[0] - 0.5, q[1] - 0.5, q[2] - 0.5) * (0.3 * s);
-                    x.push(Vec3::new(i as f32, j as f32, k as f32) * s + jitter);
+                    let d = Vec3::new(q[0] - 0.5, q[1] - 0.5, q[2] - 0.5) * (jitter * s);
+                    x.push(Vec3::new(i as f32, j as f32, k as f32) * s + d);
                 }
             }
         }
+        x
+    }
+
+    #[test]
+    fn torque_spins_particles_with_a_rigid_angular_acceleration() {
+        let exec = Exec::new(1).unwrap();
+        let s = 0.05f32;
+        let n = 20usize;
+        let x = lattice(n, s, 0.3);
         let c = Vec3::repeat(0.5 * s * (n - 1) as f32);
         let eps = Vec3::new(0.0, 2.0, 0.0);
         let m = 0.1f32;
@@ -555,6 +562,83 @@ mod tests {
             "{along} of {}",
             inner.len()
         );
+    }
+
+    /// Particles new since the last step (ids at or above the watermark) take L as the weighted
+    /// mean of their old neighbours' (Eq. 12 carried over a reseeding); old particles keep theirs,
+    /// and a new one never reads another new one (zero forces: no torque). Old L is a linear
+    /// field a + b x, so the mean of a neighbourhood around a new particle at its centre is the
+    /// field there to within the weights' asymmetry; new particles start at L = 0, so reading one
+    /// would pull the mean toward 0 by 1/20 or more.
+    #[test]
+    fn new_particles_take_their_old_neighbours_mean_l() {
+        for workers in [1, 2] {
+            let exec = Exec::new(workers).unwrap();
+            let s = 0.05f32;
+            let n = 10usize;
+            let mut x = lattice(n, s, 0.0);
+            let old = x.len();
+            // New particles at cell centres in the middle, two of them side by side.
+            let mid = Vec3::repeat(4.5 * s);
+            x.extend([mid, mid + Vec3::new(s, 0.0, 0.0), Vec3::repeat(2.5 * s)]);
+            let f = vec![Vec3::zeros(); x.len()];
+            let zeros = f.clone();
+            let acc = vec![0.0f32; x.len()];
+            let ids: Vec<u64> = (0..x.len() as u64).collect();
+            let field = |p: &Vec3| Vec3::new(1.0 + p.x, 2.0, 3.0 - p.z);
+            let (lo, hi) = (Vec3::repeat(-s), Vec3::repeat(s * n as f32));
+            let radius = 0.5 * 3f32.sqrt() * s;
+            let p = AngularParams {
+                alpha: 10.0,
+                inertia_k: 1.0 / 30.0,
+                support: 2.0,
+                velocity_limit: 1.0,
+            };
+            let mut stage = AngularStage::default();
+            // The first update sees only the old particles and sets the watermark past them.
+            let fr = frame(
+                &x[..old],
+                &f[..old],
+                &zeros[..old],
+                &acc[..old],
+                &ids[..old],
+                (0.1, radius, s),
+                Vec3::zeros(),
+                &Still,
+                (lo, hi),
+            );
+            let h = AngularStage::support(&fr, &p);
+            let grid = NeighborGrid::build(&exec, &x[..old], h, lo, hi);
+            let mut l: Vec<Vec3> = x[..old].iter().map(field).collect();
+            let foam: Vec<&[Vec3]> = vec![&x];
+            stage.update(&exec, &fr, &grid, &mut l, &foam, &p, fr.dt);
+            let before = l.clone();
+            l.extend([Vec3::zeros(); 3]);
+            let fr = frame(
+                &x,
+                &f,
+                &zeros,
+                &acc,
+                &ids,
+                (0.1, radius, s),
+                Vec3::zeros(),
+                &Still,
+                (lo, hi),
+            );
+            let grid = NeighborGrid::build(&exec, &x, h, lo, hi);
+            stage.update(&exec, &fr, &grid, &mut l, &foam, &p, fr.dt);
+            assert!(l[..old] == before[..], "old particles' L changed");
+            for i in old..x.len() {
+                let want = field(&x[i]);
+                // The lattice around a cell centre is symmetric: the mean is the field there
+                // (f32 sums of about 8 terms: 1e-5).
+                assert!(
+                    (l[i] - want).norm() < 1e-4 * want.norm(),
+                    "{i}: {:?} vs {want:?}",
+                    l[i]
+                );
+            }
+        }
     }
 
     /// A frame of points `x` with forces `f`, at rest, ids 0.., in [lo, hi].

@@ -11,13 +11,23 @@ use crate::par::Exec;
 
 const TILE: usize = 32;
 
-/// Projected particle: (x_p, y_p) in map nodes, z_p (m), r_p in nodes; r_p = 0 when not visible.
-#[derive(Clone, Copy, Default)]
+/// Projected particle: (x_p, y_p) in map nodes, z_p (m), r_p in nodes.
+#[derive(Clone, Copy)]
 struct Proj {
     x: f32,
     y: f32,
     z: f32,
     r: f32,
+}
+
+/// One chunk of the particles: those that reach the maps and their (particle, tile) pairs.
+struct Seen {
+    /// Particle indices, in order.
+    index: Vec<u32>,
+    proj: Vec<Proj>,
+    /// Pairs of tile t: `items[local[t]..local[t + 1]]`, positions in `index` and `proj`.
+    local: Vec<u32>,
+    items: Vec<u32>,
 }
 
 pub fn splat(
@@ -38,14 +48,12 @@ pub fn splat(
     // says which are near the surface.
     let hint = frame.near_surface;
     let use_hint = hint.len() == xs.len();
-    let proj: Vec<Proj> = exec.collect_vec(frame.len(), |i| {
+    let project = |i: usize| -> Option<Proj> {
         if use_hint && !hint[i] {
-            return Proj::default();
+            return None;
         }
         let x = &xs[i];
-        let Some(sc) = cam.project(x) else {
-            return Proj::default();
-        };
+        let sc = cam.project(x)?;
         let clip_w = if cam.is_perspective() {
             cam.clip(x).w
         } else {
@@ -59,17 +67,19 @@ pub fn splat(
             || gy - rp > ny as f32
             || sc.z <= 0.0
         {
-            return Proj::default();
+            return None;
         }
-        Proj {
+        Some(Proj {
             x: gx,
             y: gy,
             z: sc.z,
             r: rp.max(0.5),
-        }
-    });
-    // Bin (particle, tile) pairs by tile with a parallel counting sort (few tiles, so a histogram
-    // per chunk is cheap); each tile's list is in particle order.
+        })
+    };
+    // Bin (particle, tile) pairs by tile, a chunk of particles at a time: each chunk keeps the
+    // particles that reach the maps (index and projection, in index order) and its pairs sorted
+    // by tile, `items[local[t]..local[t + 1]]` (positions in its lists). A tile's list is then its
+    // pieces in chunk order, so in particle order.
     let tx = nx.div_ceil(TILE);
     let ty = ny.div_ceil(TILE);
     let nt = tx * ty;
@@ -83,54 +93,52 @@ pub fn splat(
         )
     };
     const BIN: usize = 16384;
-    let hist: Vec<Vec<u32>> = exec.map_ranges(proj.len(), BIN, |r| {
-        let mut h = vec![0u32; nt];
-        for q in &proj[r] {
-            if q.r > 0.0 {
-                let (a, b, c, d) = tile_range(q);
-                for j in c..=d {
-                    for i in a..=b {
-                        h[i + tx * j] += 1;
+    let chunks: Vec<Seen> = exec.map_ranges(frame.len(), BIN, |r| {
+        let (mut index, mut proj) = (Vec::new(), Vec::new());
+        let mut local = vec![0u32; nt + 1];
+        for i in r {
+            if let Some(q) = project(i) {
+                let (a, b, c, d) = tile_range(&q);
+                for tj in c..=d {
+                    for ti in a..=b {
+                        local[ti + tx * tj + 1] += 1;
                     }
+                }
+                index.push(i as u32);
+                proj.push(q);
+            }
+        }
+        for t in 0..nt {
+            local[t + 1] += local[t];
+        }
+        let mut off = local.clone();
+        let mut items = vec![0u32; local[nt] as usize];
+        for (k, q) in proj.iter().enumerate() {
+            let (a, b, c, d) = tile_range(q);
+            for tj in c..=d {
+                for ti in a..=b {
+                    let t = ti + tx * tj;
+                    items[off[t] as usize] = k as u32;
+                    off[t] += 1;
                 }
             }
         }
-        h
-    });
-    // Each chunk's pairs sorted by tile (its own offsets, `local[c][t]..local[c][t + 1]`): a
-    // tile's list is its pieces in chunk order, so in particle order.
-    let local: Vec<Vec<u32>> = hist
-        .iter()
-        .map(|h| {
-            let mut o = vec![0u32; nt + 1];
-            for t in 0..nt {
-                o[t + 1] = o[t] + h[t];
-            }
-            o
-        })
-        .collect();
-    let parts: Vec<Vec<u32>> = exec.map_ranges(proj.len(), BIN, |r| {
-        let mut off = local[r.start / BIN].clone();
-        let mut out = vec![0u32; off[nt] as usize];
-        for pi in r {
-            let q = &proj[pi];
-            if q.r > 0.0 {
-                let (a, b, c, d) = tile_range(q);
-                for j in c..=d {
-                    for i in a..=b {
-                        let t = i + tx * j;
-                        out[off[t] as usize] = pi as u32;
-                        off[t] += 1;
-                    }
-                }
-            }
+        Seen {
+            index,
+            proj,
+            local,
+            items,
         }
-        out
     });
     let acc = frame.accelerations;
     // A tile costs about its items: the water is often in a few of them.
     let cost: Vec<u64> = (0..nt)
-        .map(|t| local.iter().map(|o| (o[t + 1] - o[t]) as u64).sum())
+        .map(|t| {
+            chunks
+                .iter()
+                .map(|c| (c.local[t + 1] - c.local[t]) as u64)
+                .sum()
+        })
         .collect();
     let tiles: Vec<(Vec<f32>, Vec<f32>, Vec<u32>)> = exec.map_tasks_by_cost(&cost, |t| {
         let (ti, tj) = (t % tx, t / tx);
@@ -139,12 +147,12 @@ pub fn splat(
         let mut z = vec![f32::INFINITY; w_t * h_t];
         let mut d = vec![0.0f32; w_t * h_t];
         let mut own = vec![u32::MAX; w_t * h_t];
-        let items = parts
-            .iter()
-            .zip(&local)
-            .flat_map(|(part, o)| &part[o[t] as usize..o[t + 1] as usize]);
-        for &pi in items {
-            let q = proj[pi as usize];
+        let items = chunks.iter().flat_map(|c| {
+            c.items[c.local[t] as usize..c.local[t + 1] as usize]
+                .iter()
+                .map(|&k| (c.index[k as usize], c.proj[k as usize]))
+        });
+        for (pi, q) in items {
             let lo_i = ((q.x - q.r).ceil().max(i0 as f32) as usize).max(i0);
             let hi_i = ((q.x + q.r).floor() as isize).min((i0 + w_t) as isize - 1);
             let lo_j = ((q.y - q.r).ceil().max(j0 as f32) as usize).max(j0);
