@@ -657,7 +657,6 @@ mod tests {
         WaterFrame {
             positions: x,
             velocities: zeros,
-            prev_velocities: zeros,
             forces: f,
             accelerations: acc,
             ids,

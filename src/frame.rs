@@ -19,8 +19,6 @@ pub trait Boundary: Sync {
 pub struct WaterFrame<'a> {
     pub positions: &'a [Vec3],
     pub velocities: &'a [Vec3],
-    /// Velocity at the start of the step, v(t).
-    pub prev_velocities: &'a [Vec3],
     /// Non-gravitational force m (v(t+dt) - v(t)) / dt - m g (N).
     pub forces: &'a [Vec3],
     /// |v(t+dt) - v(t)| / dt (m/s^2), Sec. 3.1.1.

@@ -690,7 +690,6 @@ fn frame_of(w: &Flip, dt: f32) -> WaterFrame<'_> {
     WaterFrame {
         positions: &p.x,
         velocities: &p.v,
-        prev_velocities: &p.v_prev,
         forces: &p.force,
         accelerations: &p.accel,
         ids: &p.id,

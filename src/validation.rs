@@ -217,7 +217,6 @@ pub fn run_wave(
         let frame = WaterFrame {
             positions: &xw,
             velocities: &vw,
-            prev_velocities: &vw,
             forces: &zero,
             accelerations: &acc,
             ids: &ids,

@@ -243,7 +243,7 @@ fn broken_checkpoints_are_refused_with_what_is_wrong() {
         (
             {
                 let mut b = good.clone();
-                b[8] = 3;
+                b[8] = spume::sim::CHECKPOINT_VERSION as u8 + 1;
                 b
             },
             "newer",
@@ -296,24 +296,54 @@ fn a_candidate_map_with_an_unknown_class_is_refused() {
     assert!(Simulation::load_from_reader(&mut &bad[..]).is_ok());
 }
 
-/// A format-1 file (before `weber_length`, the description's last field) still loads, with the
-/// length 0 (the cell size) it meant then.
+/// Files of the older formats still load: format 2 (the water particles' velocities at the last
+/// step's start after their velocities, which the next step sets itself) and format 1 (also before
+/// `weber_length`, the description's last field, then 0: the cell size). Both load to the
+/// saved state and step on as it does.
 #[test]
-fn a_format_1_checkpoint_loads() {
+fn format_1_and_2_checkpoints_load() {
     let mut sim = busy();
     sim.step(1.0 / 60.0).unwrap();
-    let v2 = bytes_of(&sim);
-    // Header 28 bytes; the description is 179 bytes in format 2, weber_length its last 4.
-    let mut payload = v2[28..].to_vec();
-    payload.drain(175..179);
-    let mut v1 = b"SPUMECKP".to_vec();
-    v1.extend_from_slice(&1u32.to_le_bytes());
-    v1.extend_from_slice(&(payload.len() as u64).to_le_bytes());
-    v1.extend_from_slice(&spume::io::bin::checksum(&payload).to_le_bytes());
-    v1.extend_from_slice(&payload);
-    let back = Simulation::load_from_reader(&mut &v1[..]).unwrap();
-    assert_eq!(back.state_hash(), sim.state_hash());
-    assert_eq!(back.desc().foam.weber_length, 0.0);
+    let v3 = bytes_of(&sim);
+    let file = |version: u32, payload: &[u8]| {
+        let mut f = b"SPUMECKP".to_vec();
+        f.extend_from_slice(&version.to_le_bytes());
+        f.extend_from_slice(&(payload.len() as u64).to_le_bytes());
+        f.extend_from_slice(&spume::io::bin::checksum(payload).to_le_bytes());
+        f.extend_from_slice(payload);
+        f
+    };
+    // Header 28 bytes; the description 179 (weber_length its last 4); then the water's positions
+    // and velocities, each a u64 count and 12 bytes a particle.
+    let n = sim.water().len();
+    let block = 8 + 12 * n;
+    let mut v2 = v3[28..].to_vec();
+    let at = 179 + 2 * block;
+    // Any previous velocities: they are read and dropped (here the velocities' block again).
+    let v_prev = v2[179 + block..at].to_vec();
+    v2.splice(at..at, v_prev);
+    let mut v1 = v2.clone();
+    v1.drain(175..179);
+    let mut next = busy();
+    next.step(1.0 / 60.0).unwrap();
+    next.step(1.0 / 60.0).unwrap();
+    for (version, payload) in [(2u32, &v2), (1, &v1)] {
+        let mut back = Simulation::load_from_reader(&mut &file(version, payload)[..]).unwrap();
+        assert_eq!(back.state_hash(), sim.state_hash(), "format {version}");
+        let weber = if version == 1 {
+            0.0
+        } else {
+            sim.desc().foam.weber_length
+        };
+        assert_eq!(back.desc().foam.weber_length, weber);
+        if version == 2 {
+            back.step(1.0 / 60.0).unwrap();
+            assert_eq!(back.state_hash(), next.state_hash());
+        }
+    }
+    // A format-2 file cut short in the dropped block is refused, as any other.
+    let short = file(2, &v2[..179 + 2 * block + 100]);
+    assert!(Simulation::load_from_reader(&mut &short[..]).is_err());
 }
 
 /// Endless input is refused without being read to its end (before, both ran out of memory):
@@ -394,7 +424,7 @@ fn host_water_steps_on_bit_identically() {
     assert_ne!(host.state_hash(), at_save);
     assert_eq!(resumed.state_hash(), host.state_hash());
     assert!(resumed.water().positions == host.water().positions);
-    assert!(resumed.water().prev_velocities == host.water().prev_velocities);
+    assert!(resumed.water().forces == host.water().forces);
     assert!(resumed.water_angular_velocities() == host.water_angular_velocities());
     assert!(resumed.foam() == host.foam());
     // A loaded host-water simulation still refuses scene calls.

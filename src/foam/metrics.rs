@@ -418,7 +418,6 @@ pub(crate) mod tests {
         WaterFrame {
             positions: &[],
             velocities: &[],
-            prev_velocities: &[],
             forces: &[],
             accelerations: &[],
             ids: &[],

@@ -17,8 +17,9 @@ use std::io::{Read, Write};
 use std::path::Path;
 
 const MAGIC: &[u8; 8] = b"SPUMECKP";
-/// The format this library writes; it reads this one and 1 (before `weber_length`).
-pub const CHECKPOINT_VERSION: u32 = 2;
+/// The format this library writes; it reads this one, 2 (water particles with their velocity at
+/// the last step's start) and 1 (also before `weber_length`).
+pub const CHECKPOINT_VERSION: u32 = 3;
 const HEADER: usize = 8 + 4 + 8 + 8;
 
 fn io_err(what: String, e: std::io::Error) -> Error {
@@ -460,7 +461,7 @@ impl Simulation {
         let mut d = Dec::new(payload);
         let desc = get_desc(&mut d, version)?;
         let mut sim = Simulation::new(desc)?;
-        sim.water.decode(&sim.exec, &mut d)?;
+        sim.water.decode(&sim.exec, &mut d, version)?;
         sim.foam = FoamStage::decode(&mut d)?;
         sim.last_dt = d.f32("last dt")?;
         sim.next_object = d.u32("next object id")?;

@@ -232,7 +232,6 @@ impl Simulation {
         h.f32(&[self.last_dt]);
         h.vec3(&p.x);
         h.vec3(&p.v);
-        h.vec3(&p.v_prev);
         h.vec3(&p.force);
         h.f32(&p.accel);
         h.u64s(&p.id);

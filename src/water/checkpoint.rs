@@ -35,7 +35,6 @@ impl Flip {
         let p = &self.p;
         e.vec3s(&p.x);
         e.vec3s(&p.v);
-        e.vec3s(&p.v_prev);
         e.vec3s(&p.force);
         e.f32s(&p.accel);
         e.u64s(&p.id);
@@ -155,12 +154,18 @@ impl Flip {
         e.f32(self.host_radius);
     }
 
-    /// Reads what `encode` wrote into a new `Flip` made from the same description.
-    pub(crate) fn decode(&mut self, exec: &Exec, d: &mut Dec) -> Result<()> {
+    /// Reads what `encode` wrote into a new `Flip` made from the same description (`version`:
+    /// the file's format; before 3 the particles' velocities at the last step's start follow
+    /// their velocities: read and dropped, as the next step sets v(t) itself).
+    pub(crate) fn decode(&mut self, exec: &Exec, d: &mut Dec, version: u32) -> Result<()> {
         let p = &mut self.p;
         p.x = d.vec3s("water positions")?;
         p.v = d.vec3s("water velocities")?;
-        p.v_prev = d.vec3s("water previous velocities")?;
+        let v_prev = if version < 3 {
+            d.vec3s("water previous velocities")?.len()
+        } else {
+            p.v.len()
+        };
         p.force = d.vec3s("water forces")?;
         p.accel = d.f32s("water accelerations")?;
         p.id = d.u64s("water ids")?;
@@ -178,7 +183,7 @@ impl Flip {
         };
         let lens = [
             p.v.len(),
-            p.v_prev.len(),
+            v_prev,
             p.force.len(),
             p.accel.len(),
             p.id.len(),

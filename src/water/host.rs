@@ -274,7 +274,8 @@ impl Flip {
             }
             // No new frame: the water holds still over this step.
             let m = self.particle_mass();
-            self.p.v_prev.clone_from(&self.p.v);
+            // v(t) = v, in the force slots (`Particles::force`).
+            self.p.force.clone_from(&self.p.v);
             self.p.set_step_forces(exec, dt, m, self.gravity, None);
             self.time += dt as f64;
             self.steps += 1;
@@ -289,21 +290,21 @@ impl Flip {
         let mut p = Particles {
             x: pend.x,
             v: pend.v,
-            v_prev: vec![Vec3::zeros(); n],
             force: vec![Vec3::zeros(); n],
             accel: vec![0.0; n],
             id: vec![0; n],
             aux: vec![Vec3::zeros(); n],
             affine: Vec::new(),
         };
-        // v(t): the same particle's last velocity. A new one (or every one, without ids) has no
+        // v(t), in the force slots until the forces are set (`Particles::force`): the same
+        // particle's last velocity. A new one (or every one, without ids) has no
         // history: the last field where it was, u_old(x - v dt), stands in until the new field is
         // built (below), and the change is taken field to field so the particle's own noise
         // about the field does not count as acceleration.
         let field = self.grid_valid.then_some(&self.grid);
         let prev = &pend.prev;
         let (x, v) = (&p.x, &p.v);
-        exec.chunks_mut2(&mut p.v_prev, &mut p.aux, CHUNK, |s, vp, l| {
+        exec.chunks_mut2(&mut p.force, &mut p.aux, CHUNK, |s, vp, l| {
             for o in 0..vp.len() {
                 let i = s + o;
                 match prev[i] {
@@ -381,7 +382,7 @@ impl Flip {
         tm.extrapolate_ms += ms(t0);
         if from_field {
             let (grid, x, v, id) = (&self.grid, &p.x, &p.v, &p.id);
-            exec.chunks_mut(&mut p.v_prev, CHUNK, |s, vp| {
+            exec.chunks_mut(&mut p.force, CHUNK, |s, vp| {
                 for (o, u_old) in vp.iter_mut().enumerate() {
                     let i = s + o;
                     if id[i] >= first_new {

@@ -287,13 +287,9 @@ impl Flip {
         let ms = |t: Instant| t.elapsed().as_secs_f32() * 1e3;
         let dx = self.dims.dx;
 
-        // v(t) for the acceleration and force kept per particle.
-        {
-            let v = &self.p.v;
-            exec.chunks_mut(&mut self.p.v_prev, CHUNK, |s, c| {
-                c.copy_from_slice(&v[s..s + c.len()])
-            });
-        }
+        // v(t) for the acceleration and force kept per particle, in the force slots until the
+        // step's end (`Particles::force`).
+        par_copy(exec, &mut self.p.force, &self.p.v);
         let vmax = exec
             .map_ranges(self.p.len(), CHUNK, |r| {
                 self.p.v[r].iter().fold(0.0f32, |m, v| m.max(v.norm()))
@@ -331,7 +327,7 @@ impl Flip {
                             st.refused += 1;
                             return false;
                         }
-                        self.p.push(x, v, self.next_id, self.apic);
+                        self.p.push_in_step(x, v, self.next_id, self.apic);
                         self.next_id += 1;
                         st.emitted += 1;
                         true

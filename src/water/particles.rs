@@ -9,9 +9,8 @@ use crate::par::{Exec, CHUNK};
 pub struct Particles {
     pub x: Vec<Vec3>,
     pub v: Vec<Vec3>,
-    /// Velocity at the start of the last step.
-    pub v_prev: Vec<Vec3>,
-    /// Non-gravitational force over the last step (N).
+    /// Non-gravitational force over the last step (N). During a step it holds the velocity at
+    /// the step's start, v(t), from which the step's end computes the force (`set_step_forces`).
     pub force: Vec<Vec3>,
     /// |v(t+dt) - v(t)| / dt over the last step.
     pub accel: Vec<f32>,
@@ -31,12 +30,21 @@ impl Particles {
         self.x.is_empty()
     }
 
-    /// Appends one particle at rest history (v_prev = v, no force).
+    /// Appends one particle with no force over the last step (between steps).
     pub fn push(&mut self, x: Vec3, v: Vec3, id: u64, apic: bool) {
+        self.push_with(x, v, Vec3::zeros(), id, apic);
+    }
+
+    /// Appends one particle during a step: v(t) = v (its force slot holds v(t) until the step's
+    /// end), as if it had moved at v since the step began.
+    pub fn push_in_step(&mut self, x: Vec3, v: Vec3, id: u64, apic: bool) {
+        self.push_with(x, v, v, id, apic);
+    }
+
+    fn push_with(&mut self, x: Vec3, v: Vec3, force: Vec3, id: u64, apic: bool) {
         self.x.push(x);
         self.v.push(v);
-        self.v_prev.push(v);
-        self.force.push(Vec3::zeros());
+        self.force.push(force);
         self.accel.push(0.0);
         self.id.push(id);
         self.aux.push(Vec3::zeros());
@@ -45,9 +53,9 @@ impl Particles {
         }
     }
 
-    /// The step's outputs from v(t) and v(t + dt): |dv| / dt (Sec. 3.1.1) and the
-    /// non-gravitational force m (dv / dt - g); with `given` (the host's non-gravitational
-    /// accelerations), |a + g| and m a instead.
+    /// The step's outputs from v(t) (in `force`, see there) and v(t + dt): |dv| / dt (Sec.
+    /// 3.1.1) and the non-gravitational force m (dv / dt - g); with `given` (the host's
+    /// non-gravitational accelerations), |a + g| and m a instead.
     pub fn set_step_forces(
         &mut self,
         exec: &Exec,
@@ -56,14 +64,15 @@ impl Particles {
         g: Vec3,
         given: Option<&[Vec3]>,
     ) {
-        let (v, vp) = (&self.v, &self.v_prev);
+        let v = &self.v;
         exec.chunks_mut2(&mut self.accel, &mut self.force, CHUNK, |s, ac, fc| {
             for (o, (a, f)) in ac.iter_mut().zip(fc.iter_mut()).enumerate() {
                 let i = s + o;
                 (*a, *f) = match given {
                     Some(acc) => ((acc[i] + g).norm(), acc[i] * m),
                     None => {
-                        let dv = (v[i] - vp[i]) / dt;
+                        // `f` holds v(t) here.
+                        let dv = (v[i] - *f) / dt;
                         (dv.norm(), (dv - g) * m)
                     }
                 };
@@ -76,7 +85,6 @@ impl Particles {
         use crate::par::retain_mask as f;
         f(&mut self.x, keep);
         f(&mut self.v, keep);
-        f(&mut self.v_prev, keep);
         f(&mut self.force, keep);
         f(&mut self.accel, keep);
         f(&mut self.id, keep);
@@ -84,8 +92,9 @@ impl Particles {
         f(&mut self.affine, keep);
     }
 
-    /// Reorders the attributes: new[i] = old[perm[i]]. `force` and `accel` are outputs of the step,
-    /// recomputed for every particle at its end, so they are not carried (only resized).
+    /// Reorders the attributes: new[i] = old[perm[i]]. `force` is carried (during a step it holds
+    /// v(t)); `accel` is an output of the step, recomputed for every particle at its end, so it is
+    /// not carried (only resized).
     pub fn permute(&mut self, exec: &Exec, perm: &[u32]) {
         self.permute_with(exec, perm, &mut SortScratch::default());
     }
@@ -97,7 +106,7 @@ impl Particles {
         let sp = &mut scratch.v3;
         g(exec, &mut self.x, sp, perm);
         g(exec, &mut self.v, sp, perm);
-        g(exec, &mut self.v_prev, sp, perm);
+        g(exec, &mut self.force, sp, perm);
         g(exec, &mut self.aux, sp, perm);
         g(exec, &mut self.id, &mut scratch.ids, perm);
         if !self.affine.is_empty() {

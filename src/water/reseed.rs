@@ -131,7 +131,7 @@ impl Reseed<'_> {
                 counts.refused += 1;
                 continue;
             }
-            p.push(x, v, *next_id, self.apic);
+            p.push_in_step(x, v, *next_id, self.apic);
             *next_id += 1;
             counts.added += 1;
         }

@@ -27,16 +27,15 @@ pub struct WaterUndo {
     host_radius: f32,
 }
 
-/// Copies `src` into `dst`. `outputs`: v_prev, force and accel are moved to `dst` instead (by
-/// swapping) and left in `src` as buffers of the right length with stale contents: the water step
-/// overwrites all three for every particle (v_prev from v at its start, force and accel at its
-/// end) before anything reads them.
+/// Copies `src` into `dst`. `outputs`: force and accel are moved to `dst` instead (by swapping)
+/// and left in `src` as buffers of the right length with stale contents: the water step
+/// overwrites both for every particle (force with v(t) at its start, both at its end) before
+/// anything reads them.
 fn copy_particles(exec: &Exec, dst: &mut Particles, src: &mut Particles, outputs: bool) {
     // Exhaustive: a new attribute must be copied here too.
     let Particles {
         x,
         v,
-        v_prev,
         force,
         accel,
         id,
@@ -50,14 +49,11 @@ fn copy_particles(exec: &Exec, dst: &mut Particles, src: &mut Particles, outputs
     par_copy(exec, &mut dst.affine, affine);
     let n = x.len();
     if outputs {
-        std::mem::swap(&mut dst.v_prev, v_prev);
         std::mem::swap(&mut dst.force, force);
         std::mem::swap(&mut dst.accel, accel);
-        v_prev.resize(n, Vec3::zeros());
         force.resize(n, Vec3::zeros());
         accel.resize(n, 0.0);
     } else {
-        par_copy(exec, &mut dst.v_prev, v_prev);
         par_copy(exec, &mut dst.force, force);
         par_copy(exec, &mut dst.accel, accel);
     }
