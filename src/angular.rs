@@ -575,16 +575,12 @@ mod tests {
         for workers in [1, 2] {
             let exec = Exec::new(workers).unwrap();
             let s = 0.05f32;
-            let n = 10usize;
-            let mut x = lattice(n, s, 0.0);
-            let old = x.len();
-            // New particles at cell centres in the middle, two of them side by side.
-            let mid = Vec3::repeat(4.5 * s);
-            x.extend([mid, mid + Vec3::new(s, 0.0, 0.0), Vec3::repeat(2.5 * s)]);
-            let f = vec![Vec3::zeros(); x.len()];
-            let zeros = f.clone();
-            let acc = vec![0.0f32; x.len()];
-            let ids: Vec<u64> = (0..x.len() as u64).collect();
+            // 17^3 = 4913 old particles: more than one chunk (`CHUNK`).
+            let n = 17usize;
+            let xo = lattice(n, s, 0.0);
+            let old = xo.len();
+            let zeros = vec![Vec3::zeros(); old + 3];
+            let acc = vec![0.0f32; old + 3];
             let field = |p: &Vec3| Vec3::new(1.0 + p.x, 2.0, 3.0 - p.z);
             let (lo, hi) = (Vec3::repeat(-s), Vec3::repeat(s * n as f32));
             let radius = 0.5 * 3f32.sqrt() * s;
@@ -596,27 +592,41 @@ mod tests {
             };
             let mut stage = AngularStage::default();
             // The first update sees only the old particles and sets the watermark past them.
+            let ids: Vec<u64> = (0..old as u64).collect();
             let fr = frame(
-                &x[..old],
-                &f[..old],
+                &xo,
+                &zeros[..old],
                 &zeros[..old],
                 &acc[..old],
-                &ids[..old],
+                &ids,
                 (0.1, radius, s),
                 Vec3::zeros(),
                 &Still,
                 (lo, hi),
             );
             let h = AngularStage::support(&fr, &p);
-            let grid = NeighborGrid::build(&exec, &x[..old], h, lo, hi);
-            let mut l: Vec<Vec3> = x[..old].iter().map(field).collect();
-            let foam: Vec<&[Vec3]> = vec![&x];
+            let grid = NeighborGrid::build(&exec, &xo, h, lo, hi);
+            let mut l: Vec<Vec3> = xo.iter().map(field).collect();
+            let foam: Vec<&[Vec3]> = vec![&xo];
             stage.update(&exec, &fr, &grid, &mut l, &foam, &p, fr.dt);
             let before = l.clone();
-            l.extend([Vec3::zeros(); 3]);
+            // New particles (L = 0) at cell centres, in both chunks: two side by side (within
+            // each other's kernel) at slots 100 and 101, one at slot 4500.
+            let mid = Vec3::repeat(4.5 * s);
+            let born = [
+                (100, mid, old as u64),
+                (101, mid + Vec3::new(s, 0.0, 0.0), old as u64 + 1),
+                (4500, Vec3::repeat(12.5 * s), old as u64 + 2),
+            ];
+            let (mut x, mut ids) = (xo.clone(), ids.clone());
+            for &(at, xn, id) in &born {
+                x.insert(at, xn);
+                ids.insert(at, id);
+                l.insert(at, Vec3::zeros());
+            }
             let fr = frame(
                 &x,
-                &f,
+                &zeros,
                 &zeros,
                 &acc,
                 &ids,
@@ -627,15 +637,19 @@ mod tests {
             );
             let grid = NeighborGrid::build(&exec, &x, h, lo, hi);
             stage.update(&exec, &fr, &grid, &mut l, &foam, &p, fr.dt);
-            assert!(l[..old] == before[..], "old particles' L changed");
-            for i in old..x.len() {
-                let want = field(&x[i]);
+            let kept: Vec<Vec3> = (0..x.len())
+                .filter(|&i| ids[i] < old as u64)
+                .map(|i| l[i])
+                .collect();
+            assert!(kept == before, "old particles' L changed");
+            for &(at, xn, _) in &born {
+                let want = field(&xn);
                 // The lattice around a cell centre is symmetric: the mean is the field there
                 // (f32 sums of about 8 terms: 1e-5).
                 assert!(
-                    (l[i] - want).norm() < 1e-4 * want.norm(),
-                    "{i}: {:?} vs {want:?}",
-                    l[i]
+                    (l[at] - want).norm() < 1e-4 * want.norm(),
+                    "{at}: {:?} vs {want:?}",
+                    l[at]
                 );
             }
         }

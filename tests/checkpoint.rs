@@ -341,9 +341,12 @@ fn format_1_and_2_checkpoints_load() {
             assert_eq!(back.state_hash(), next.state_hash());
         }
     }
-    // A format-2 file cut short in the dropped block is refused, as any other.
-    let short = file(2, &v2[..179 + 2 * block + 100]);
-    assert!(Simulation::load_from_reader(&mut &short[..]).is_err());
+    // A format-2 file whose previous velocities claim more entries than the file holds is
+    // refused, naming them (the block is read, not skipped).
+    let mut short = v2.clone();
+    short[at..at + 8].copy_from_slice(&(1u64 << 40).to_le_bytes());
+    let e = load_err(&file(2, &short));
+    assert!(e.message.contains("previous velocities"), "{}", e.message);
 }
 
 /// Endless input is refused without being read to its end (before, both ran out of memory):

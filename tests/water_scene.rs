@@ -19,9 +19,19 @@ fn free_fall_has_gravity_acceleration_and_no_other_force() {
     sim.add_fluid_box([0.2, 0.7, 0.2], [0.3, 0.8, 0.3], [0.0; 3])
         .unwrap();
     let dt = 0.01;
-    for _ in 0..5 {
+    for _ in 0..4 {
         sim.step(dt).unwrap();
     }
+    // Velocities by id before the last step (a step may reorder the particles).
+    let before: std::collections::HashMap<u64, Vec3> = {
+        let w = sim.water();
+        w.ids
+            .iter()
+            .copied()
+            .zip(w.velocities.iter().copied())
+            .collect()
+    };
+    sim.step(dt).unwrap();
     let w = sim.water();
     let g = 9.81f32;
     for i in 0..w.len() {
@@ -34,10 +44,37 @@ fn free_fall_has_gravity_acceleration_and_no_other_force() {
             "acceleration {}",
             w.accelerations[i]
         );
-        // The acceleration is gravity's, downwards: (F / m + g) along -y.
-        let a = w.forces[i] / w.particle_mass + Vec3::new(0.0, -g, 0.0);
-        assert!((a.y + g).abs() < 0.02 * g, "acceleration {a:?}");
+        // v(t+dt) - v(t) over the last step is g dt.
+        let dv = w.velocities[i] - before[&w.ids[i]]; // no births in a free blob's step
+        assert!((dv.y + g * dt).abs() < 0.02 * g * dt, "dv {dv:?}");
     }
+}
+
+/// Water an emitter makes during a step moved at the emitter's velocity since the step began
+/// (v(t) = its emission velocity), so a jet in free space feels no force: an emitted particle
+/// counted as at rest before would have a force of m v / dt (120 m/s^2 a kilogram here).
+#[test]
+fn water_born_during_a_step_has_no_force_from_its_birth() {
+    let mut d = desc([1.0, 0.5, 0.5]);
+    d.gravity = [0.0; 3];
+    let mut sim = Simulation::new(d).unwrap();
+    let speed = 2.0f32;
+    sim.add_emitter(EmitterDesc {
+        shape: EmitterShape::Sphere { radius: 0.06 },
+        transform: Isometry3::translation(0.3, 0.25, 0.25),
+        velocity: Vec3::new(speed, 0.0, 0.0),
+        rate: 0.05,
+        enabled: true,
+    })
+    .unwrap();
+    let dt = 1.0 / 60.0;
+    let st = sim.step(dt).unwrap().water;
+    assert!(st.emitted > 100, "{} emitted", st.emitted);
+    let w = sim.water();
+    // A uniformly moving blob has no divergence: the pressure barely acts. A tenth of m v / dt
+    // leaves room for the blob's edge and the solver's tolerance.
+    let worst = w.forces.iter().map(|f| f.norm()).fold(0.0f32, f32::max) / w.particle_mass;
+    assert!(worst < 0.1 * speed / dt, "largest force {worst} N/kg");
 }
 
 #[test]

@@ -190,9 +190,19 @@ impl Flip {
             p.aux.len(),
         ];
         if lens.iter().any(|&l| l != n) || p.affine.len() != apic_len {
+            // Format 3 has no previous velocities (their slot holds the velocities' length).
+            let (names, shown): (&str, Vec<usize>) = if version < 3 {
+                (
+                    "velocities, previous velocities, forces, accelerations, ids, angular momenta",
+                    lens.to_vec(),
+                )
+            } else {
+                let mut l = lens.to_vec();
+                l.remove(1);
+                ("velocities, forces, accelerations, ids, angular momenta", l)
+            };
             return Err(corrupt(&format!(
-                "the water particle arrays differ in length ({n} positions; velocities, previous \
-                 velocities, forces, accelerations, ids, angular momenta {lens:?}; {} APIC of {apic_len})",
+                "the water particle arrays differ in length ({n} positions; {names} {shown:?}; {} APIC of {apic_len})",
                 p.affine.len()
             )));
         }

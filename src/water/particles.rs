@@ -94,7 +94,7 @@ impl Particles {
 
     /// Reorders the attributes: new[i] = old[perm[i]]. `force` is carried (during a step it holds
     /// v(t)); `accel` is an output of the step, recomputed for every particle at its end, so it is
-    /// not carried (only resized).
+    /// left as it is (its length does not change).
     pub fn permute(&mut self, exec: &Exec, perm: &[u32]) {
         self.permute_with(exec, perm, &mut SortScratch::default());
     }
