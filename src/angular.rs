@@ -51,7 +51,7 @@
 use crate::frame::WaterFrame;
 use crate::math::Vec3;
 use crate::neighbors::{NeighborGrid, LANES};
-use crate::par::{Exec, CHUNK};
+use crate::par::{Exec, CHUNK, FINE_CHUNK};
 use multiversion::multiversion;
 
 /// Settings of the angular stage.
@@ -205,7 +205,7 @@ impl AngularStage {
             f: [&fx, &fy, &fz],
             ids: &ids_in_slots,
         };
-        exec.chunks_mut(l, CHUNK, |s, c| {
+        exec.chunks_mut(l, FINE_CHUNK, |s, c| {
             for (o, li) in c.iter_mut().enumerate() {
                 let i = s + o;
                 if !active(&x[i]) {
@@ -280,7 +280,7 @@ impl AngularStage {
             speed: &on,
             up: &ou,
         };
-        exec.chunks_mut3(spin, v, speed, CHUNK, |s, dc, vc, sc| {
+        exec.chunks_mut3(spin, v, speed, FINE_CHUNK, |s, dc, vc, sc| {
             for o in 0..dc.len() {
                 let i = s + o;
                 let x = xf[i];

@@ -15,6 +15,12 @@ use std::time::{Duration, Instant};
 /// Default chunk length for per-particle loops.
 pub const CHUNK: usize = 4096;
 
+/// Chunk length for loops whose elements are independent (chunking cannot change a result) and
+/// whose cost per element varies a lot: a foam set sorted by cell keeps its costly particles
+/// (bubbles among many water neighbours) together, and 28 k foam particles are 7 chunks of
+/// `CHUNK`, too few to share evenly between the workers.
+pub const FINE_CHUNK: usize = 256;
+
 /// Worker threads owned by one simulation (joined on drop, so a host may unload the library).
 pub struct Exec {
     pool: Option<rayon::ThreadPool>,
@@ -278,6 +284,41 @@ impl Exec {
         }
     }
 
+    /// In-place inclusive prefix sum (v[i] = v[0] + ... + v[i], wrapping), over the workers for
+    /// long slices: each chunk sums itself, then adds the totals of the chunks before it. Integer
+    /// sums: the same for any worker count.
+    pub fn prefix_sum(&self, v: &mut [u32]) {
+        const PART: usize = 1 << 15;
+        if self.pool.is_none() || v.len() <= 2 * PART {
+            let mut acc = 0u32;
+            for x in v.iter_mut() {
+                acc = acc.wrapping_add(*x);
+                *x = acc;
+            }
+            return;
+        }
+        let totals = self.map_chunks_mut(v, PART, |_, c| {
+            let mut acc = 0u32;
+            for x in c.iter_mut() {
+                acc = acc.wrapping_add(*x);
+                *x = acc;
+            }
+            acc
+        });
+        let mut before = Vec::with_capacity(totals.len());
+        let mut acc = 0u32;
+        for t in totals {
+            before.push(acc);
+            acc = acc.wrapping_add(t);
+        }
+        self.chunks_mut(v, PART, |s, c| {
+            let add = before[s / PART];
+            if add != 0 {
+                c.iter_mut().for_each(|x| *x = x.wrapping_add(add));
+            }
+        });
+    }
+
     /// `(0..n).map(f).collect()` with the elements made over the workers, each written once in
     /// place (no serial fill of a buffer first); the same vector for any worker count.
     pub fn collect_vec<T: Send>(&self, n: usize, f: impl Fn(usize) -> T + Sync + Send) -> Vec<T> {
@@ -498,6 +539,27 @@ mod tests {
 
     /// Tasks handed out costliest first still give their results in index order, each task run
     /// once, inside `install` and outside it (uneven costs, ties, a single task, none).
+    #[test]
+    fn prefix_sums_match_a_serial_scan() {
+        // Lengths around the chunk (2^15) and the serial cut (2^16), values that wrap u32.
+        for n in [0usize, 1, 65_536, 65_537, 98_305, 300_001] {
+            let v: Vec<u32> = (0..n as u64)
+                .map(|i| (crate::math::rng::hash4(7, i, 0, 0) >> 8) as u32)
+                .collect();
+            let mut want = v.clone();
+            let mut acc = 0u32;
+            for x in want.iter_mut() {
+                acc = acc.wrapping_add(*x);
+                *x = acc;
+            }
+            for workers in [1, 2, 3] {
+                let mut got = v.clone();
+                Exec::new(workers).unwrap().prefix_sum(&mut got);
+                assert!(got == want, "n {n}, {workers} workers");
+            }
+        }
+    }
+
     #[test]
     fn tasks_by_cost_come_back_in_index_order() {
         for n in [0usize, 1, 7, 130] {

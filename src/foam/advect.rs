@@ -16,7 +16,7 @@ use crate::desc::FoamParams;
 use crate::frame::WaterFrame;
 use crate::math::Vec3;
 use crate::neighbors::{NeighborGrid, LANES};
-use crate::par::{Exec, CHUNK};
+use crate::par::{Exec, CHUNK, FINE_CHUNK};
 use multiversion::multiversion;
 
 /// Neighbour radius for the kinds: two water particle radii.
@@ -54,7 +54,7 @@ pub fn advect(
     let g = frame.gravity;
     let vel = frame.velocity_field;
     let kinds = &f.kind;
-    exec.chunks_mut2(&mut f.x, &mut f.v, CHUNK, |s, xc, vc| {
+    exec.chunks_mut2(&mut f.x, &mut f.v, FINE_CHUNK, |s, xc, vc| {
         for (o, (x, v)) in xc.iter_mut().zip(vc.iter_mut()).enumerate() {
             match kinds[s + o] {
                 SPRAY => {
@@ -122,7 +122,7 @@ fn cohesion(exec: &Exec, f: &mut FoamSet, frame: &WaterFrame, p: &FoamParams) {
     let grid = NeighborGrid::build(exec, &pts, reach, lo, hi + Vec3::repeat(1e-6));
     let mut moved = pts.clone();
     let pr = &pts;
-    exec.chunks_mut(&mut moved, CHUNK, |s, c| {
+    exec.chunks_mut(&mut moved, FINE_CHUNK, |s, c| {
         for (o, y) in c.iter_mut().enumerate() {
             let i = s + o;
             let xi = pr[i];
@@ -211,7 +211,7 @@ pub fn classify(exec: &Exec, f: &mut FoamSet, frame: &WaterFrame, grid: &Neighbo
     let r = neighbor_radius(frame);
     let (spray, bubble) = kind_thresholds(frame);
     let (x, label) = (&f.x, &f.label);
-    exec.chunks_mut(&mut f.kind, CHUNK, |s, c| {
+    exec.chunks_mut(&mut f.kind, FINE_CHUNK, |s, c| {
         for (o, k) in c.iter_mut().enumerate() {
             let n = grid.count_within(&x[s + o], r);
             *k = if n < spray {

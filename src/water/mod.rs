@@ -521,14 +521,14 @@ impl Flip {
     fn surface_flags(&self, exec: &Exec) -> Vec<bool> {
         let d = self.dims;
         let n = d.n;
-        let counts = particles::count_per_cell(&d, &self.p.x);
+        let occupied = particles::occupied_cells(exec, &d, &self.p.x);
         let open = self.geometry.as_ref().map(|g| &g.open);
         let strides = [1usize, n[0], n[0] * n[1]];
         let mut near: Vec<bool> = vec![false; d.cells()];
         exec.chunks_mut(&mut near, d.layer(), |s, c| {
             for (o, v) in c.iter_mut().enumerate() {
                 let cell = s + o;
-                if counts[cell] == 0 {
+                if !occupied[cell] {
                     continue;
                 }
                 let ijk = d.ijk(cell);
@@ -538,7 +538,7 @@ impl Flip {
                         edge = true;
                         break;
                     }
-                    if counts[cell - strides[a]] == 0 || counts[cell + strides[a]] == 0 {
+                    if !occupied[cell - strides[a]] || !occupied[cell + strides[a]] {
                         edge = true;
                         break;
                     }
@@ -561,7 +561,7 @@ impl Flip {
             exec.chunks_mut(&mut near, d.layer(), |s, c| {
                 for (o, v) in c.iter_mut().enumerate() {
                     let cell = s + o;
-                    if *v || counts[cell] == 0 {
+                    if *v || !occupied[cell] {
                         continue;
                     }
                     // Not a boundary cell (those are flagged already), so all 6 neighbours exist.

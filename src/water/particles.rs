@@ -3,6 +3,7 @@
 use super::grid::Dims;
 use crate::math::Vec3;
 use crate::par::{Exec, CHUNK};
+use std::sync::atomic::{AtomicBool, Ordering};
 
 /// Every attribute of the water particles, one array each, all of one length.
 #[derive(Clone, Debug, Default)]
@@ -197,9 +198,7 @@ pub fn sort_by_cell_with(
         sorted &= prev <= k;
         prev = k;
     }
-    for c in 0..ncell {
-        start[c + 1] += start[c];
-    }
+    exec.prefix_sum(&mut start[1..]);
     if !sorted {
         let next = &mut scratch.next;
         next.clone_from(&start);
@@ -219,18 +218,44 @@ pub fn sort_by_cell_with(
     (CellIndex { start }, !sorted)
 }
 
-/// Cell index of unsorted particles (counts only; `start` not valid for ranges).
-pub fn count_per_cell(dims: &Dims, x: &[Vec3]) -> Vec<u32> {
-    let mut counts = vec![0u32; dims.cells()];
-    for xi in x {
-        counts[dims.cell_index_of(xi)] += 1;
-    }
-    counts
+/// Which cells hold at least one of `x`, over the workers: each chunk of particles marks its
+/// cells (relaxed stores of `true`, so the result is an OR: the same for any worker count).
+pub fn occupied_cells(exec: &Exec, dims: &Dims, x: &[Vec3]) -> Vec<bool> {
+    let occ: Vec<AtomicBool> = exec.collect_vec(dims.cells(), |_| AtomicBool::new(false));
+    exec.map_ranges(x.len(), CHUNK, |r| {
+        for xi in &x[r] {
+            occ[dims.cell_index_of(xi)].store(true, Ordering::Relaxed);
+        }
+    });
+    occ.into_iter().map(AtomicBool::into_inner).collect()
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn occupied_cells_are_those_a_particle_is_in() {
+        // 20 000 points (5 chunks of `CHUNK`) in the left half of a 32^3 grid: about 70% of
+        // those 16 384 cells hold one.
+        let dims = Dims::new([32, 32, 32], 1.0 / 32.0, Vec3::zeros());
+        let x: Vec<Vec3> = (0..20_000u64)
+            .map(|i| {
+                let u = crate::math::rng::unit3(crate::math::rng::hash4(3, 4, i, 0));
+                Vec3::new(0.5 * u[0], u[1], u[2])
+            })
+            .collect();
+        let mut want = vec![false; dims.cells()];
+        for xi in &x {
+            want[dims.cell_index_of(xi)] = true;
+        }
+        let held = want.iter().filter(|&&b| b).count();
+        assert!(held > 8000 && held < 16_384, "{held}");
+        for workers in [1, 2, 3] {
+            let got = occupied_cells(&Exec::new(workers).unwrap(), &dims, &x);
+            assert!(got == want, "{workers} workers");
+        }
+    }
 
     #[test]
     fn sort_groups_by_cell_and_keeps_attributes_together() {
