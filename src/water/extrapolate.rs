@@ -116,7 +116,16 @@ mod tests {
 
     #[test]
     fn frontier_extrapolation_matches_the_full_scan() {
-        let dims = Dims::new([12, 9, 7], 0.1, crate::math::Vec3::zeros());
+        // The small grid in one chunk; the larger one's frontiers span several (4096 faces).
+        for n in [[12, 9, 7], [40, 30, 24]] {
+            for workers in [1, 2] {
+                matches_the_full_scan(n, workers);
+            }
+        }
+    }
+
+    fn matches_the_full_scan(n: [usize; 3], workers: u32) {
+        let dims = Dims::new(n, 0.1, crate::math::Vec3::zeros());
         let mut u = Mac::new(dims);
         let mut valid: [Vec<u8>; 3] = [0, 1, 2].map(|a| vec![0u8; dims.faces(a)]);
         for a in 0..3 {
@@ -130,7 +139,7 @@ mod tests {
         }
         let (mut u2, mut v2) = (u.clone(), valid.clone());
         reference(&dims, &mut u, &mut valid, 3);
-        extrapolate(&Exec::new(2).unwrap(), &dims, &mut u2, &mut v2, 3);
+        extrapolate(&Exec::new(workers).unwrap(), &dims, &mut u2, &mut v2, 3);
         for a in 0..3 {
             assert_eq!(valid[a], v2[a]);
             let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
