@@ -289,22 +289,20 @@ impl Exec {
     /// sums: the same for any worker count.
     pub fn prefix_sum(&self, v: &mut [u32]) {
         const PART: usize = 1 << 15;
-        if self.pool.is_none() || v.len() <= 2 * PART {
-            let mut acc = 0u32;
-            for x in v.iter_mut() {
-                acc = acc.wrapping_add(*x);
-                *x = acc;
-            }
-            return;
-        }
-        let totals = self.map_chunks_mut(v, PART, |_, c| {
+        // Scans `c` in place, returning its total.
+        fn scan(c: &mut [u32]) -> u32 {
             let mut acc = 0u32;
             for x in c.iter_mut() {
                 acc = acc.wrapping_add(*x);
                 *x = acc;
             }
             acc
-        });
+        }
+        if self.pool.is_none() || v.len() <= 2 * PART {
+            scan(v);
+            return;
+        }
+        let totals = self.map_chunks_mut(v, PART, |_, c| scan(c));
         let mut before = Vec::with_capacity(totals.len());
         let mut acc = 0u32;
         for t in totals {
@@ -537,8 +535,6 @@ mod tests {
         assert_eq!(f1, (0..50).map(|i| i * 1000).collect::<Vec<_>>());
     }
 
-    /// Tasks handed out costliest first still give their results in index order, each task run
-    /// once, inside `install` and outside it (uneven costs, ties, a single task, none).
     #[test]
     fn prefix_sums_match_a_serial_scan() {
         // Lengths around the chunk (2^15) and the serial cut (2^16), values that wrap u32.
@@ -560,6 +556,8 @@ mod tests {
         }
     }
 
+    /// Tasks handed out costliest first still give their results in index order, each task run
+    /// once, inside `install` and outside it (uneven costs, ties, a single task, none).
     #[test]
     fn tasks_by_cost_come_back_in_index_order() {
         for n in [0usize, 1, 7, 130] {
