@@ -21,8 +21,10 @@ fn main() {
     }
     let mut failed = Vec::new();
     for p in &presets {
+        // A preset's name or a scene file's path: a copy of the tornado's counts as the tornado.
+        let tornado = std::path::Path::new(p).file_stem() == Some("tornado".as_ref());
         // The tornado's vortex ramps up over 3 s: its whole run (4 s), the others 2 s.
-        let frames = if p == "tornado" { 120 } else { 60 };
+        let frames = if tornado { 120 } else { 60 };
         let c = match compare(p, &size, frames, None) {
             Ok(c) => c,
             Err(e) => {
@@ -59,7 +61,7 @@ fn main() {
             "bubbles within 5 points",
         );
         check(w.slip_rms > b.slip_rms, "livelier: more slip");
-        if p == "tornado" {
+        if tornado {
             check(
                 w.sector_ratio < b.sector_ratio,
                 "more symmetric about the axis",

@@ -283,7 +283,7 @@ typedef struct SpumeSimDesc {
    */
   float gamma;
   /**
-   * Inertia weight k, I = k m (Eq. 13). Default 1/30.
+   * Inertia weight k, I_p = k m_p r_p^2 with r_p the particle radius (Eq. 13). Default 1/30.
    */
   float inertia_k;
   /**
@@ -348,7 +348,8 @@ typedef struct SpumeSimDesc {
    */
   float angular_support;
   /**
-   * Cap of Eq. 15's velocity change, in multiples of the local water speed. Default 1.
+   * Cap of Eq. 15's velocity change, in multiples of the local water speed; 0 = no cap (the
+   * paper has none). Default 10.
    */
   float angular_velocity_limit;
   /**

@@ -2,7 +2,7 @@
 //!
 //! - Eq. 11: torque from neighbours' forces, tau_p = sum_np (x_np - x_p) x f_np W(p, np);
 //! - Eq. 12: L_p(n+1) = L_p(n) + tau_p dt, carried with the particle;
-//! - Eq. 13: omega_p = L_p / I_p, I_p = k m_p h^2;
+//! - Eq. 13: omega_p = L_p / I_p, I_p = k m_p r_p^2 (r_p the particle's radius);
 //! - Eq. 14: omega_pf = ((x_f - x_p) x (v_f - v_p)) / |x_f - x_p|^2;
 //! - Eq. 15: v_f(n+1) = v_f* + alpha sum_p (omega_p - omega_pf) x (x_f - x_p) W_pf.
 //!
@@ -25,12 +25,15 @@
 //! - Subtracting the neighbourhood's weighted mean force: a uniform force (the pressure that holds
 //!   still water up, one-sided at the surface and at walls) then gives no torque at all, and what
 //!   remains is the curl of the force field: tau_p / m = M curl a, M the weighted mean of |r|^2 / 3.
-//! - I_p = k m_p h^2: the paper's I = k m is in its own length units; h, the kernel support, makes
-//!   omega an angular velocity (1/s) at any scale (k = 1/30 gives d omega / dt of a few times
-//!   curl a / 2, the rotation of the fluid, exaggerated, as the paper intends).
+//! - I_p = k m_p r_p^2: the paper's I = k m is in its own length units; the particle's own radius
+//!   (a sphere's inertia is 2/5 m r^2) makes omega an angular velocity (1/s) at any scale. With
+//!   the torque's levers over the kernel support h = 2 r_p, k = 1/30 gives d omega / dt of about
+//!   20 times curl a / 2, the rotation of the fluid, exaggerated, as the paper intends.
 //! - alpha is a rate (1/s), as Fig. 5 reads it, and the velocity Eq. 15 gives the foam (`spin`) is
 //!   carried from step to step: each step relaxes the foam's relative rotation toward omega_p.
-//!   Its change of velocity is capped at `velocity_limit` times the local water speed.
+//!   Its change of velocity is capped at `velocity_limit` (10) times the local water speed, a
+//!   guard on the tail of omega's noise: a cap that binds often (1 or 3) gives the vortex field
+//!   divergence, and gathered the foam.
 //! - Foam on the surface (wave and surface foam, `Transfer::Surface`): Eq. 15's sum as printed,
 //!   over the water particles p (unnormalised), with the spin about the vertical (omega_p . up)
 //!   and the lever in the horizontal plane: sum_p W_pf (omega_p . up) up x (x_f - x_p). Each term
@@ -63,7 +66,7 @@ pub struct AngularParams {
     pub inertia_k: f32,
     /// Kernel support in water particle radii.
     pub support: f32,
-    /// Largest |delta v| of Eq. 15 as a multiple of the local water speed.
+    /// Largest |delta v| of Eq. 15 as a multiple of the local water speed; 0 = no cap.
     pub velocity_limit: f32,
 }
 
@@ -222,8 +225,9 @@ impl AngularStage {
                 }
             }
         });
-        // Eq. 13.
-        let inv_i = 1.0 / (p.inertia_k * frame.particle_mass * h * h);
+        // Eq. 13, I_p = k m_p r_p^2.
+        let r = frame.particle_radius;
+        let inv_i = 1.0 / (p.inertia_k * frame.particle_mass * r * r);
         self.omega.resize(x.len(), Vec3::zeros());
         exec.chunks_mut(&mut self.omega, CHUNK, |s, c| {
             for (o, w) in c.iter_mut().enumerate() {
@@ -331,8 +335,12 @@ impl AngularStage {
                     let w_pf = r.cross(&(vf - u_f)) / r.norm_squared().max(min_d2);
                     dc[o] + (wp - w_pf).cross(&r) * rate
                 };
-                // Capped relative to the water's speed at the foam.
-                let d = d.cap_magnitude(p.velocity_limit * u_f.norm());
+                // Capped relative to the water's speed at the foam, if asked (0: no cap).
+                let d = if p.velocity_limit > 0.0 {
+                    d.cap_magnitude(p.velocity_limit * u_f.norm())
+                } else {
+                    d
+                };
                 dc[o] = if d.iter().all(|c| c.is_finite()) {
                     d
                 } else {
@@ -483,8 +491,8 @@ mod tests {
     /// Eq. 11-13 against an analytic case: a rigid angular acceleration a = eps x (x - c) (curl
     /// 2 eps, the force field that spins water up as a rigid body). Each particle must spin up
     /// along +eps (the water's own sense; the printed lever x_p - x_np gives -eps), by
-    /// omega = (2/3) <|r|^2> / (k h^2) eps dt, <|r|^2> = 0.2727 h^2 the poly6-weighted mean of a
-    /// full neighbourhood (int r^4 W / int r^2 W over the unit ball).
+    /// omega = (2/3) <|r|^2> / (k r_p^2) eps dt, <|r|^2> = 0.2727 h^2 the poly6-weighted mean of
+    /// a full neighbourhood (int r^4 W / int r^2 W over the unit ball), r_p the particle radius.
     /// n^3 points at spacing s, each moved by up to jitter s / 2 along each axis.
     fn lattice(n: usize, s: f32, jitter: f32) -> Vec<Vec3> {
         let mut x = Vec::new();
@@ -542,7 +550,7 @@ mod tests {
         let mut stage = AngularStage::default();
         let foam: Vec<&[Vec3]> = vec![&x];
         stage.update(&exec, &frame, &grid, &mut l, &foam, &p, frame.dt);
-        let expect = 2.0 / 3.0 * 0.2727 / p.inertia_k * eps.y * frame.dt;
+        let expect = 2.0 / 3.0 * 0.2727 * (h / radius).powi(2) / p.inertia_k * eps.y * frame.dt;
         let inner: Vec<usize> = (0..x.len())
             .filter(|&i| (x[i] - c).amax() < c.x - 1.5 * h)
             .collect();

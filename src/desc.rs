@@ -98,7 +98,7 @@ pub struct FoamParams {
     pub beta: f32,
     /// Acceleration threshold gamma (Eq. 6). Default 0.0001.
     pub gamma: f32,
-    /// Inertia weight k, I_p = k m_p (Eq. 13). Default 1/30.
+    /// Inertia weight k, I_p = k m_p r_p^2 with r_p the particle radius (Eq. 13). Default 1/30.
     pub inertia_k: f32,
     /// Projective spacing h: screen pixels per map cell. Default 2.
     pub projective_spacing: f32,
@@ -132,7 +132,8 @@ pub struct FoamParams {
     pub cohesion: f32,
     /// Support of the angular kernel W (Eq. 11, 15) in water particle radii, in [1, 8]. Default 2.
     pub support: f32,
-    /// Cap of Eq. 15's velocity change as a multiple of the local water speed. Default 1.
+    /// Cap of Eq. 15's velocity change as a multiple of the local water speed; 0 = no cap (the
+    /// paper has none). Default 10: a guard on the tail of omega's noise, which it rarely reaches.
     pub velocity_limit: f32,
     /// Comparison mode: also carry a second foam set, born identically, advected without the
     /// angular term (the paper's Fig. 15). Default false.
@@ -167,7 +168,7 @@ impl Default for FoamParams {
             bubble_drag: 0.8,
             cohesion: 0.25,
             support: 2.0,
-            velocity_limit: 1.0,
+            velocity_limit: 10.0,
             compare_baseline: false,
             metrics: false,
         }

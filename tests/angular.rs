@@ -109,11 +109,14 @@ fn stable_at_the_papers_alpha_and_at_ten_times_it() {
         println!("alpha {alpha}: up to {most} foam, worst |v_f| / (|u| + 0.1 m/s) = {worst:.2}");
         assert!(finite, "alpha {alpha}: NaN or infinity");
         assert!(most > 50, "alpha {alpha}: the scene made only {most} foam");
-        // Eq. 15's change is capped at velocity_limit (1) times the water speed at the foam each
-        // step; bubbles, whose velocity persists, keep 1 / k_d = 1.25 of it: the angular term may
-        // add at most 3 water speeds to the baseline's worst, whatever alpha is.
+        // Eq. 15's change is capped at velocity_limit (10) times the water speed where it is
+        // made; bubbles, whose velocity persists, keep 1 / k_d = 1.25 of it, and the foam moves
+        // on into slower water within the step: the angular term may add at most 4 x 10 water
+        // speeds to the baseline's worst, whatever alpha is (measured 17 at alpha 10, 37 at
+        // alpha 100; without the cap 28 and 77).
+        let cap = SimDesc::default().foam.velocity_limit;
         assert!(
-            worst < base + 3.0,
+            worst < base + 4.0 * cap,
             "alpha {alpha}: foam at {worst:.2} times the water speed"
         );
     }

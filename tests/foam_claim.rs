@@ -2,10 +2,10 @@
 //! (`spume::validation_claim`): with the method the foam is livelier (more slip against the
 //! water), while the amount of foam and of bubbles stays that of the baseline (the method moves the
 //! foam, it does not sink it), and over the tornado's whole run its foam is the more symmetric
-//! about the axis. Less clumped (a higher Clark-Evans R) holds on two-boxes and the tornado but not
-//! on rotating-emitter (0.543 against 0.550): the `paper_claim` example checks the whole claim and
-//! exits 1 when any part fails, and the README gives its figures. These tests assert what holds,
-//! and each can fail.
+//! about the axis, and on every scene less clumped (a higher Clark-Evans R of the visible foam).
+//! The `paper_claim` example prints the figures (the README gives them); each test can fail (with
+//! the inertia about the kernel support and Eq. 15's change capped at one water speed, the reading
+//! before 12-25, rotating-emitter's R was 0.543 against 0.550).
 
 use spume::validation_claim::{compare, Comparison};
 
@@ -51,10 +51,11 @@ fn livelier(preset: &str, c: &Comparison) {
 }
 
 #[test]
-fn rotating_emitter_foam_is_livelier_and_stays_on_the_surface() {
+fn rotating_emitter_foam_is_livelier_less_clumped_and_stays_on_the_surface() {
     let c = run("rotating-emitter");
     stays_on_the_surface("rotating-emitter", &c);
     livelier("rotating-emitter", &c);
+    less_clumped("rotating-emitter", &c);
 }
 
 /// Less clumped: a higher Clark-Evans R of the visible foam in screen space than the baseline's.
@@ -76,11 +77,11 @@ fn two_boxes_foam_is_livelier_less_clumped_and_stays_on_the_surface() {
 }
 
 /// Fig. 13 over the preset's whole run (4 s: the vortex ramps up over 3 s, and at 2 s there is
-/// little foam and both sets are about as symmetric, 1.66 against 1.65): the foam stays on the
-/// surface, it is less clumped with the method (R 0.669 against 0.644), and about the axis it is
+/// little foam and both sets are about as symmetric, 1.65 against 1.65): the foam stays on the
+/// surface, it is less clumped with the method (R 0.717 against 0.645), and about the axis it is
 /// the more symmetric with the method ("our technique expressed
 /// the foam effects symmetrically"), by the max / min of its counts in 8 sectors over the last
-/// second. Measured 4.76 against 5.11: both are far from 1 (foam is born where the camera sees a
+/// second. Measured 4.01 against 5.11: both are far from 1 (foam is born where the camera sees a
 /// crest, and the funnel hides its near inner wall), so the test asks only for the order.
 #[test]
 fn tornado_foam_stays_on_the_surface_is_less_clumped_and_the_more_symmetric() {

@@ -66,7 +66,7 @@ pub struct SpumeSimDesc {
     pub beta: f32,
     /// Acceleration threshold gamma (Eq. 6). Default 0.0001.
     pub gamma: f32,
-    /// Inertia weight k, I = k m (Eq. 13). Default 1/30.
+    /// Inertia weight k, I_p = k m_p r_p^2 with r_p the particle radius (Eq. 13). Default 1/30.
     pub inertia_k: f32,
     /// Projective spacing h, screen pixels per map cell. Default 2.
     pub projective_spacing: f32,
@@ -99,7 +99,8 @@ pub struct SpumeSimDesc {
     pub cohesion: f32,
     /// Support of the angular kernel (Eq. 11, 15) in water particle radii. Default 2.
     pub angular_support: f32,
-    /// Cap of Eq. 15's velocity change, in multiples of the local water speed. Default 1.
+    /// Cap of Eq. 15's velocity change, in multiples of the local water speed; 0 = no cap (the
+    /// paper has none). Default 10.
     pub angular_velocity_limit: f32,
     /// 1 = also carry the comparison foam set (born identically, advected without the angular
     /// term; spume_sim_get_baseline_foam_buffer), 0 = off (default).
