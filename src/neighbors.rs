@@ -90,19 +90,19 @@ impl NeighborGrid {
             h *= 1.5;
         }
         let n = [0, 1, 2].map(|a| ((ext[a] / h).ceil() as usize).clamp(1, 1 << 12));
+        let cells = n[0] * n[1] * n[2];
         let mut g = NeighborGrid {
             origin: lo,
             h,
             inv_h: 1.0 / h,
             n,
-            // Zeroed over the workers (a serial fill of a large buffer is a memset on one core).
-            // One more than the offsets: see the counting below.
-            start: exec.collect_vec(n[0] * n[1] * n[2] + 2, |_| 0),
-            items: exec.collect_vec(points.len(), |_| 0),
+            // Made by the counting sort below.
+            start: Vec::new(),
+            items: Vec::new(),
             pos: Default::default(),
         };
         let active = near.map(|(sets, r)| {
-            let mut m = exec.collect_vec(g.start.len() - 2, |_| false);
+            let mut m = exec.collect_vec(cells, |_| false);
             for pts in sets {
                 g.mark(exec, &mut m, pts, r);
             }
@@ -119,24 +119,7 @@ impl NeighborGrid {
                 }
             })
         };
-        // Cell k's count at start[k + 2]; after the prefix sum start[k + 1] is k's first slot,
-        // and the scatter moves it on to k + 1's (no copy of the offsets to scatter with).
-        for &k in &keys {
-            if k != u32::MAX {
-                g.start[k as usize + 2] += 1;
-            }
-        }
-        exec.prefix_sum(&mut g.start[2..]);
-        g.items.truncate(g.start[g.start.len() - 1] as usize);
-        for (i, &k) in keys.iter().enumerate() {
-            if k == u32::MAX {
-                continue;
-            }
-            let slot = &mut g.start[k as usize + 1];
-            g.items[*slot as usize] = i as u32;
-            *slot += 1;
-        }
-        g.start.pop();
+        exec.counting_sort(&keys, cells, &mut g.start, Some(&mut g.items));
         g
     }
 

@@ -317,6 +317,102 @@ impl Exec {
         });
     }
 
+    /// A stable counting sort of the indices of `keys` (each in `0..cells`, or `u32::MAX` to
+    /// leave the index out): `start` becomes the `cells + 1` offsets (key k's indices at
+    /// `start[k]..start[k + 1]` of `order`) and `order` the indices by key, ascending within a
+    /// key; with `order` None only the offsets are made. Each worker counts, then places, the
+    /// indices of one range of keys, reading all the keys: its counts, cursors and slots are its
+    /// own parts of `start` and `order` (the counting ranges hold as many keys each, the placing
+    /// ranges as many indices). Integer work: the same for any worker count.
+    pub fn counting_sort(
+        &self,
+        keys: &[u32],
+        cells: usize,
+        start: &mut Vec<u32>,
+        order: Option<&mut Vec<u32>>,
+    ) {
+        // Key k's count at start[k + 2]; after the prefix sum start[k + 1] is k's first slot,
+        // and placing moves it on to k + 1's (the cursors are the offsets: no copy of them).
+        if start.len() == cells + 2 {
+            start.fill(0);
+        } else {
+            *start = self.collect_vec(cells + 2, |_| 0);
+        }
+        let parts = self.sort_parts(keys.len());
+        let count = |a: usize, c: &mut [u32]| {
+            for &k in keys {
+                // Keys below `a` wrap to large values, u32::MAX to one past every range.
+                if let Some(n) = c.get_mut((k as usize).wrapping_sub(a)) {
+                    *n += 1;
+                }
+            }
+        };
+        // One range (a short sort) on the caller's thread, without a hand-over to the pool.
+        if parts == 1 {
+            count(0, &mut start[2..]);
+        } else {
+            self.chunks_mut(&mut start[2..], cells.div_ceil(parts), count);
+        }
+        self.prefix_sum(&mut start[2..]);
+        let Some(order) = order else {
+            // The first slots, one place down.
+            start.remove(0);
+            return;
+        };
+        let first = &mut start[1..];
+        let total = first[cells];
+        if order.len() < total as usize {
+            // Made over the workers (a serial fill of a large buffer is a memset on one core).
+            *order = self.collect_vec(total as usize, |_| 0);
+        } else {
+            order.truncate(total as usize);
+        }
+        // Key ranges [bound[w], bound[w + 1]) holding about total / parts indices each.
+        let (p, t) = (parts as u64, total as u64);
+        let mut bound: Vec<usize> = (0..parts)
+            .map(|w| first.partition_point(|&s| s as u64 * p < t * w as u64))
+            .collect();
+        bound.push(cells);
+        let mut tasks = Vec::with_capacity(parts);
+        let (mut slots, mut cursors) = (&mut order[..], &mut first[..cells]);
+        for w in 0..parts {
+            let (a, b) = (bound[w], bound[w + 1]);
+            let (mine, after) = cursors.split_at_mut(b - a);
+            let n = match after.first() {
+                Some(&end) => end - mine.first().copied().unwrap_or(end),
+                None => total - mine.first().copied().unwrap_or(total),
+            };
+            let (my_slots, rest) = slots.split_at_mut(n as usize);
+            tasks.push((a, mine, my_slots));
+            (slots, cursors) = (rest, after);
+        }
+        let place = |(a, next, slots): (usize, &mut [u32], &mut [u32])| {
+            let Some(&base) = next.first() else { return };
+            for (i, &k) in keys.iter().enumerate() {
+                if let Some(s) = next.get_mut((k as usize).wrapping_sub(a)) {
+                    slots[(*s - base) as usize] = i as u32;
+                    *s += 1;
+                }
+            }
+        };
+        if parts == 1 {
+            tasks.into_iter().for_each(place);
+        } else {
+            self.for_each_item(tasks, place);
+        }
+        start.pop();
+    }
+
+    /// How many ranges `counting_sort` cuts its work into: one a worker, one
+    /// for a short sort (each range reads every key).
+    fn sort_parts(&self, n: usize) -> usize {
+        if self.pool.is_none() || n < 4 * CHUNK {
+            1
+        } else {
+            self.threads
+        }
+    }
+
     /// `(0..n).map(f).collect()` with the elements made over the workers, each written once in
     /// place (no serial fill of a buffer first); the same vector for any worker count.
     pub fn collect_vec<T: Send>(&self, n: usize, f: impl Fn(usize) -> T + Sync + Send) -> Vec<T> {
@@ -552,6 +648,63 @@ mod tests {
                 let mut got = v.clone();
                 Exec::new(workers).unwrap().prefix_sum(&mut got);
                 assert!(got == want, "n {n}, {workers} workers");
+            }
+        }
+    }
+
+    /// The counting sort against a serial stable sort: offsets and order for any worker count,
+    /// keys left out (`u32::MAX`), empty and crowded cells, short and long inputs (one range,
+    /// several), buffers of the wrong length or reused, and the offsets alone.
+    #[test]
+    fn counting_sort_is_a_stable_sort_by_key() {
+        for (n, cells) in [
+            (0usize, 0usize),
+            (5, 0),
+            (1, 3),
+            (1000, 7),
+            (70_001, 5000),
+            (200_000, 40),
+        ] {
+            let keys: Vec<u32> = (0..n as u64)
+                .map(|i| {
+                    let h = crate::math::rng::hash4(9, i, 0, 0);
+                    if cells == 0 || h % 10 == 0 {
+                        u32::MAX
+                    } else {
+                        // Crowded at the low keys: ranges of equal cells hold unequal items.
+                        let u = (h >> 8) % (cells as u64 * cells as u64);
+                        ((u as f64).sqrt() as u64).min(cells as u64 - 1) as u32
+                    }
+                })
+                .collect();
+            let mut want: Vec<u32> = (0..n as u32)
+                .filter(|&i| keys[i as usize] != u32::MAX)
+                .collect();
+            want.sort_by_key(|&i| keys[i as usize]);
+            let mut want_start = vec![0u32; cells + 1];
+            for &k in keys.iter().filter(|&&k| k != u32::MAX) {
+                want_start[k as usize + 1] += 1;
+            }
+            for k in 0..cells {
+                want_start[k + 1] += want_start[k];
+            }
+            for workers in [1, 2, 3] {
+                let e = Exec::new(workers).unwrap();
+                let (mut start, mut order) = (vec![7u32; 2], vec![9u32; n + 10]);
+                e.counting_sort(&keys, cells, &mut start, Some(&mut order));
+                assert!(start == want_start, "n {n}, {workers} workers: offsets");
+                assert!(order == want, "n {n}, {workers} workers: order");
+                // Into the same buffers, grown or shrunk (counts from zero, not added to the last
+                // ones), and without the order.
+                order.truncate(n / 3);
+                e.counting_sort(&keys, cells, &mut start, Some(&mut order));
+                assert!(
+                    start == want_start && order == want,
+                    "n {n}, {workers} workers: again"
+                );
+                let mut only = vec![0u32; cells + 2];
+                e.counting_sort(&keys, cells, &mut only, None);
+                assert!(only == want_start, "n {n}, {workers} workers: offsets only");
             }
         }
     }

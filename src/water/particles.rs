@@ -122,7 +122,6 @@ impl Particles {
 pub struct SortScratch {
     keys: Vec<u32>,
     perm: Vec<u32>,
-    next: Vec<u32>,
     v3: Vec<Vec3>,
     ids: Vec<u64>,
 }
@@ -190,27 +189,20 @@ pub fn sort_by_cell_with(
             }
         });
     }
-    let mut start = vec![0u32; ncell + 1];
-    let mut sorted = true;
-    let mut prev = 0u32;
-    for &k in &keys {
-        start[k as usize + 1] += 1;
-        sorted &= prev <= k;
-        prev = k;
-    }
-    exec.prefix_sum(&mut start[1..]);
-    if !sorted {
-        let next = &mut scratch.next;
-        next.clone_from(&start);
-        let perm = &mut scratch.perm;
-        // A permutation: every slot is written once below.
-        perm.resize(n, 0);
-        for (i, &k) in keys.iter().enumerate() {
-            let slot = &mut next[k as usize];
-            perm[*slot as usize] = i as u32;
-            *slot += 1;
-        }
-        let perm = std::mem::take(&mut scratch.perm);
+    let sorted = exec
+        .map_ranges(n, CHUNK, |r| {
+            keys[r.start.saturating_sub(1)..r.end]
+                .windows(2)
+                .all(|w| w[0] <= w[1])
+        })
+        .into_iter()
+        .all(|s| s);
+    let mut start = Vec::new();
+    if sorted {
+        exec.counting_sort(&keys, ncell, &mut start, None);
+    } else {
+        let mut perm = std::mem::take(&mut scratch.perm);
+        exec.counting_sort(&keys, ncell, &mut start, Some(&mut perm));
         p.permute_with(exec, &perm, scratch);
         scratch.perm = perm;
     }
