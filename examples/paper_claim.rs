@@ -61,13 +61,12 @@ fn main() {
             "bubbles within 5 points",
         );
         check(w.slip_rms > b.slip_rms, "livelier: more slip");
+        check(w.clark_evans_r > b.clark_evans_r, "less clumped: higher R");
         if tornado {
             check(
                 w.sector_ratio < b.sector_ratio,
                 "more symmetric about the axis",
             );
-        } else {
-            check(w.clark_evans_r > b.clark_evans_r, "less clumped: higher R");
         }
     }
     if failed.is_empty() {

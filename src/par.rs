@@ -322,8 +322,8 @@ impl Exec {
     /// `start[k]..start[k + 1]` of `order`) and `order` the indices by key, ascending within a
     /// key; with `order` None only the offsets are made. Each worker counts, then places, the
     /// indices of one range of keys, reading all the keys: its counts, cursors and slots are its
-    /// own parts of `start` and `order` (the counting ranges hold as many keys each, the placing
-    /// ranges as many indices). Integer work: the same for any worker count.
+    /// own parts of `start` and `order` (the counting ranges hold as many cells each, the
+    /// placing ranges as many indices). Integer work: the same for any worker count.
     pub fn counting_sort(
         &self,
         keys: &[u32],
@@ -333,14 +333,17 @@ impl Exec {
     ) {
         // Key k's count at start[k + 2]; after the prefix sum start[k + 1] is k's first slot,
         // and placing moves it on to k + 1's (the cursors are the offsets: no copy of them).
-        if start.len() == cells + 2 {
+        // Without placing, k's count at start[k + 1] and the prefix sum gives the offsets.
+        let at = if order.is_some() { 2 } else { 1 };
+        if start.len() == cells + at {
             start.fill(0);
         } else {
-            *start = self.collect_vec(cells + 2, |_| 0);
+            *start = self.collect_vec(cells + at, |_| 0);
         }
         let parts = self.sort_parts(keys.len());
         let count = |a: usize, c: &mut [u32]| {
             for &k in keys {
+                debug_assert!((k as usize) < cells || k == u32::MAX, "key {k} of {cells}");
                 // Keys below `a` wrap to large values, u32::MAX to one past every range.
                 if let Some(n) = c.get_mut((k as usize).wrapping_sub(a)) {
                     *n += 1;
@@ -349,14 +352,12 @@ impl Exec {
         };
         // One range (a short sort) on the caller's thread, without a hand-over to the pool.
         if parts == 1 {
-            count(0, &mut start[2..]);
+            count(0, &mut start[at..]);
         } else {
-            self.chunks_mut(&mut start[2..], cells.div_ceil(parts), count);
+            self.chunks_mut(&mut start[at..], cells.div_ceil(parts), count);
         }
-        self.prefix_sum(&mut start[2..]);
+        self.prefix_sum(&mut start[at..]);
         let Some(order) = order else {
-            // The first slots, one place down.
-            start.remove(0);
             return;
         };
         let first = &mut start[1..];
@@ -702,9 +703,16 @@ mod tests {
                     start == want_start && order == want,
                     "n {n}, {workers} workers: again"
                 );
-                let mut only = vec![0u32; cells + 2];
+                // Buffers of the lengths the two layouts use, holding stale counts.
+                let mut only = vec![7u32; cells + 1];
                 e.counting_sort(&keys, cells, &mut only, None);
                 assert!(only == want_start, "n {n}, {workers} workers: offsets only");
+                let mut full = vec![7u32; cells + 2];
+                e.counting_sort(&keys, cells, &mut full, Some(&mut order));
+                assert!(
+                    full == want_start && order == want,
+                    "n {n}, {workers} workers: refilled"
+                );
             }
         }
     }

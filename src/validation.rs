@@ -160,7 +160,7 @@ pub fn run_wave(
         alpha,
         inertia_k: 1.0 / 30.0,
         support: 4.0,
-        velocity_limit: 1.0,
+        velocity_limit: 10.0,
     };
     let h = params.support * radius;
     // Random angular velocity about z, held fixed (the paper's "maintained" momentum).

@@ -48,6 +48,8 @@ fn rotating_emitter(alpha: f32, steps: usize) -> (f32, bool, usize) {
         ..Default::default()
     };
     d.foam.alpha = alpha;
+    // The default cap, set here so that the bound below does not move with the default.
+    d.foam.velocity_limit = 10.0;
     let mut sim = Simulation::new(d).unwrap();
     sim.add_fluid_box([0.0, 0.0, 0.0], [0.5, 0.15, 0.5], [0.0; 3])
         .unwrap();
@@ -110,13 +112,13 @@ fn stable_at_the_papers_alpha_and_at_ten_times_it() {
         assert!(finite, "alpha {alpha}: NaN or infinity");
         assert!(most > 50, "alpha {alpha}: the scene made only {most} foam");
         // Eq. 15's change is capped at velocity_limit (10) times the water speed where it is
-        // made; bubbles, whose velocity persists, keep 1 / k_d = 1.25 of it, and the foam moves
-        // on into slower water within the step: the angular term may add at most 4 x 10 water
-        // speeds to the baseline's worst, whatever alpha is (measured 17 at alpha 10, 37 at
-        // alpha 100; without the cap 28 and 77).
-        let cap = SimDesc::default().foam.velocity_limit;
+        // made, but the ratio is taken against the water where the foam is after the step (plus
+        // 0.1 m/s), so the cap gives no strict bound on it. The bound is empirical: measured 17
+        // at alpha 10 and 37 at alpha 100 with the cap, 28 and 77 without it; 40 above the
+        // baseline's worst lies between the capped and uncapped alpha 100, so a cap that stops
+        // working fails here (at alpha 100).
         assert!(
-            worst < base + 4.0 * cap,
+            worst < base + 40.0,
             "alpha {alpha}: foam at {worst:.2} times the water speed"
         );
     }

@@ -76,6 +76,17 @@ fn two_boxes_foam_is_livelier_less_clumped_and_stays_on_the_surface() {
     less_clumped("two-boxes", &c);
 }
 
+/// The "after 2 s" for the tornado too: at 2 s its vortex is still ramping up and it has
+/// little foam (8 k), but the method must not sink that either (bubbles 3.9% against 1.5%) and
+/// it is livelier (slip 0.134 against 0.023 m/s). Less clumped is not asked here: at 2 s the two
+/// sets are about as clumped (R 0.401 against 0.409); over the whole run it is (below).
+#[test]
+fn tornado_foam_stays_on_the_surface_at_2_s() {
+    let c = run("tornado");
+    stays_on_the_surface("tornado at 2 s", &c);
+    livelier("tornado at 2 s", &c);
+}
+
 /// Fig. 13 over the preset's whole run (4 s: the vortex ramps up over 3 s, and at 2 s there is
 /// little foam and both sets are about as symmetric, 1.65 against 1.65): the foam stays on the
 /// surface, it is less clumped with the method (R 0.717 against 0.645), and about the axis it is
