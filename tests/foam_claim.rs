@@ -78,7 +78,7 @@ fn two_boxes_foam_is_livelier_less_clumped_and_stays_on_the_surface() {
 
 /// The "after 2 s" for the tornado too: at 2 s its vortex is still ramping up and it has
 /// little foam (8 k), but the method must not sink that either (bubbles 3.9% against 1.5%) and
-/// it is livelier (slip 0.134 against 0.023 m/s). Less clumped is not asked here: at 2 s the two
+/// it is livelier (slip 0.135 against 0.023 m/s). Less clumped is not asked here: at 2 s the two
 /// sets are about as clumped (R 0.401 against 0.409); over the whole run it is (below).
 #[test]
 fn tornado_foam_stays_on_the_surface_at_2_s() {
