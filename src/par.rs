@@ -374,16 +374,17 @@ impl Exec {
             .map(|w| first.partition_point(|&s| s as u64 * p < t * w as u64))
             .collect();
         bound.push(cells);
+        // Each range's slots: order[first[a]..first[b]] (first[cells] = total).
+        let sizes: Vec<usize> = bound
+            .windows(2)
+            .map(|r| (first[r[1]] - first[r[0]]) as usize)
+            .collect();
         let mut tasks = Vec::with_capacity(parts);
         let (mut slots, mut cursors) = (&mut order[..], &mut first[..cells]);
-        for w in 0..parts {
+        for (w, &n) in sizes.iter().enumerate() {
             let (a, b) = (bound[w], bound[w + 1]);
             let (mine, after) = cursors.split_at_mut(b - a);
-            let n = match after.first() {
-                Some(&end) => end - mine.first().copied().unwrap_or(end),
-                None => total - mine.first().copied().unwrap_or(total),
-            };
-            let (my_slots, rest) = slots.split_at_mut(n as usize);
+            let (my_slots, rest) = slots.split_at_mut(n);
             tasks.push((a, mine, my_slots));
             (slots, cursors) = (rest, after);
         }

@@ -160,7 +160,8 @@ pub fn run_wave(
         alpha,
         inertia_k: 1.0 / 30.0,
         support: 4.0,
-        velocity_limit: 10.0,
+        // The library's cap, as the 3D stage has it.
+        velocity_limit: crate::desc::FoamParams::default().velocity_limit,
     };
     let h = params.support * radius;
     // Random angular velocity about z, held fixed (the paper's "maintained" momentum).
