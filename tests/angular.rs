@@ -160,12 +160,14 @@ fn wave_experiment_disperses_foam_that_still_follows_the_wave() {
     assert!(ow < 0.05, "foam left the wave: mean |y_f - wave| = {ow}");
 }
 
-#[test]
-fn stirred_tank_foam_turns_with_the_waters_rotation() {
+/// One stirred tank (`seed` of the water's jitter): the foam's mean rotation along the water's
+/// angular velocity over the last second, with the method and without (comparison mode).
+fn stirred_tank(seed: u64) -> (f64, f64) {
     let mut d = SimDesc {
         domain_max: [0.5, 0.5, 0.5],
         cell_size: 1.0 / 32.0,
         worker_count: 2,
+        seed,
         ..Default::default()
     };
     d.foam.compare_baseline = true;
@@ -235,9 +237,25 @@ fn stirred_tank_foam_turns_with_the_waters_rotation() {
             }
         }
     }
-    assert!(frames >= 4, "too few frames with foam ({frames})");
-    let (with, without) = (with_sum / frames as f64, without_sum / frames as f64);
-    println!("foam rotation along the water's angular velocity: {with:.3} rad/s with the method, {without:.3} without");
+    assert!(
+        frames >= 4,
+        "seed {seed}: too few frames with foam ({frames})"
+    );
+    (with_sum / frames as f64, without_sum / frames as f64)
+}
+
+#[test]
+fn stirred_tank_foam_turns_with_the_waters_rotation() {
+    // One tank's measure spreads widely with the water's seed (16 seeds: with - without has an sd
+    // of 0.6 rad/s, and 3 of 16 came out lower with the method), so the claim is the mean of 12.
+    let runs: Vec<(f64, f64)> = (0..12).map(stirred_tank).collect();
+    let n = runs.len() as f64;
+    let with = runs.iter().map(|r| r.0).sum::<f64>() / n;
+    let without = runs.iter().map(|r| r.1).sum::<f64>() / n;
+    println!(
+        "foam rotation along the water's angular velocity, per seed (with / without): {runs:.2?}"
+    );
+    println!("mean of {n} seeds: {with:.3} rad/s with the method, {without:.3} without");
     // Measurably more: Eq. 15 turns the foam with the water's omega; without it the foam only follows
     // the velocity field. Demand a clear margin: 0.1 rad/s and 50% more.
     assert!(

@@ -63,13 +63,18 @@ struct Level {
     diag: Vec<f32>,
     /// 1 / (sum of the trilinear weights of the coarser level's non-solid cells), per unknown.
     norm: Vec<f32>,
-    /// Per unknown: its parent on the coarser level (dense index) and, per axis a, bit a = the
-    /// second tap is at +1 (else -1), bit 3 + a = the second tap is inside the coarse grid.
-    parent: Vec<u32>,
+    /// Per unknown: its parent's x with its own y and z, as an index into `t1` (coarse x, fine
+    /// y and z) and, per axis a, bit a = the second tap is at +1 (else -1), bit 3 + a = the
+    /// second tap is inside the coarse grid.
+    up: Vec<u32>,
     taps: Vec<u8>,
+    /// Per row (y, z) of the grid, its first red unknown (the last entry: `nred`).
+    rows: Vec<u32>,
+    /// The transfers' half-way grids, one axis coarsened (coarse x: `t1`) and two (`t2`).
+    t1: Vec<f32>,
+    t2: Vec<f32>,
     b: Vec<f32>,
     x: Vec<f32>,
-    res: Vec<f32>,
 }
 
 /// Runs `f(start, chunk)` over `data` in chunks of UNIT, inline when one chunk covers it.
@@ -210,8 +215,6 @@ fn alloc_vectors(lv: &mut Level) {
     lv.diag
         .extend(lv.invd.iter().map(|&d| if d > 0.0 { 1.0 / d } else { 0.0 }));
     lv.b.resize(lv.len, 0.0);
-    lv.res.clear();
-    lv.res.resize(lv.len + 2, 0.0);
     lv.x.clear();
     lv.x.resize(lv.len + 2, 0.0);
 }
@@ -333,43 +336,45 @@ fn coarse_level(exec: &Exec, f: &Level, c: &mut Level) {
     alloc_vectors(c);
 }
 
-/// `f.norm`, `f.parent`, `f.taps`: each fine unknown's coarse cells and their normalisation.
+/// `f.norm`, `f.up`, `f.taps`, `f.rows` and the transfer grids: each fine unknown's coarse
+/// cells and their normalisation.
 fn normalise(exec: &Exec, f: &mut Level, c: &Level) {
     f.norm.resize(f.len, 0.0);
-    f.parent.resize(f.len, 0);
+    f.up.resize(f.len, 0);
     f.taps.resize(f.len, 0);
     let (fcells, fnn, cn, ck) = (&f.cells, f.n, c.n, &c.kind);
     let cs = [1, cn[0], cn[0] * cn[1]];
-    exec.chunks_mut3(
-        &mut f.norm,
-        &mut f.parent,
-        &mut f.taps,
-        CH,
-        |s, nc, pc, tc| {
-            for o in 0..nc.len() {
-                let p = ijk(&fnn, fcells[s + o] as usize);
-                let mut bits = 0u8;
-                let mut parent = 0;
-                for a in 0..3 {
-                    let pa = p[a] / 2;
-                    parent += pa * cs[a];
-                    let up = p[a] % 2 == 1;
-                    bits |= (up as u8) << a;
-                    let inside = if up { pa + 1 < cn[a] } else { pa > 0 };
-                    bits |= (inside as u8) << (3 + a);
-                }
-                let mut sum = 0.0f32;
-                for_taps(parent, bits, cs, |cc, w| {
-                    if ck[cc] != SOLID {
-                        sum += w;
-                    }
-                });
-                nc[o] = if sum > 0.0 { 1.0 / sum } else { 0.0 };
-                pc[o] = parent as u32;
-                tc[o] = bits;
+    exec.chunks_mut3(&mut f.norm, &mut f.up, &mut f.taps, CH, |s, nc, uc, tc| {
+        for o in 0..nc.len() {
+            let p = ijk(&fnn, fcells[s + o] as usize);
+            let mut bits = 0u8;
+            let mut parent = 0;
+            for a in 0..3 {
+                let pa = p[a] / 2;
+                parent += pa * cs[a];
+                let up = p[a] % 2 == 1;
+                bits |= (up as u8) << a;
+                let inside = if up { pa + 1 < cn[a] } else { pa > 0 };
+                bits |= (inside as u8) << (3 + a);
             }
-        },
-    );
+            let mut sum = 0.0f32;
+            for_taps(parent, bits, cs, |cc, w| {
+                if ck[cc] != SOLID {
+                    sum += w;
+                }
+            });
+            nc[o] = if sum > 0.0 { 1.0 / sum } else { 0.0 };
+            uc[o] = (p[0] / 2 + cn[0] * (p[1] + fnn[1] * p[2])) as u32;
+            tc[o] = bits;
+        }
+    });
+    // Red unknowns are in cell order: each row's are a run.
+    let (nx, red) = (fnn[0], &f.cells[..f.nred]);
+    f.rows = exec.collect_vec(fnn[1] * fnn[2] + 1, |r| {
+        red.partition_point(|&cc| (cc as usize) < r * nx) as u32
+    });
+    f.t1.resize(cn[0] * fnn[1] * fnn[2], 0.0);
+    f.t2.resize(cn[0] * cn[1] * fnn[2], 0.0);
 }
 
 /// The (up to) 8 coarse cells of a fine unknown with their trilinear weights.
@@ -430,56 +435,131 @@ fn first_sweep(exec: &Exec, lv: &mut Level) {
     });
 }
 
-/// res = (b - A x) * norm at red unknowns (black residuals are zero right after a black update,
-/// and are never read).
-fn red_residual(exec: &Exec, lv: &mut Level) {
-    let nred = lv.nred;
-    let (xr, xb) = lv.x.split_at(nred + 1);
-    let (nb, off, diag, b, norm) = (&lv.nb, &lv.off, &lv.diag, &lv.b, &lv.norm);
-    chunks(exec, &mut lv.res[..nred], |s, c| {
-        for (o, v) in c.iter_mut().enumerate() {
-            let q = s + o;
-            let (n, a) = (&nb[q], &off[q]);
-            let mut t = b[q] - diag[q] * xr[q];
-            for k in 0..6 {
-                t -= a[k] * xb[n[k] as usize];
-            }
-            *v = t * norm[q];
-        }
-    });
+/// Runs `f(first row, rows)` over `data` cut into whole rows of `row` elements, about UNIT a
+/// chunk, inline when one chunk covers it.
+fn row_chunks(exec: &Exec, data: &mut [f32], row: usize, f: impl Fn(usize, &mut [f32]) + Sync) {
+    let per = row * UNIT.div_ceil(row);
+    if data.len() <= per {
+        f(0, data);
+    } else {
+        exec.chunks_mut(data, per, |s, c| f(s / row, c));
+    }
 }
 
-/// c.b = R f.res: the transpose of the prolongation, halved (the 2h stencil is 4x the h one).
-fn restrict(exec: &Exec, f: &Level, c: &mut Level) {
-    let (cn, fnn, ccells, fmap, fres) = (c.n, f.n, &c.cells, &f.map, &f.res);
+/// `out += w * src`, elementwise.
+#[inline(always)]
+fn axpy_row(out: &mut [f32], w: f32, src: &[f32]) {
+    for (o, v) in out.iter_mut().zip(src) {
+        *o += w * v;
+    }
+}
+
+/// The fine rows 2p - 1 ..= 2p + 2 (clipped to `n`) that coarse row `p` gathers, with their
+/// weights (`W4`).
+fn taps4(p: usize, n: usize) -> impl Iterator<Item = (usize, f32)> {
+    let lo = (2 * p).saturating_sub(1);
+    (lo..(2 * p + 3).min(n)).map(move |y| (y, W4[y + 1 - 2 * p]))
+}
+
+/// The coarse rows fine row `y` reads: its parent y / 2 (weight 3/4) and the next one towards
+/// it (1/4) when inside `cn`.
+fn taps2(y: usize, cn: usize) -> [(usize, f32); 2] {
+    let p = y / 2;
+    let second = if y % 2 == 1 {
+        (p + 1 < cn).then_some(p + 1)
+    } else {
+        p.checked_sub(1)
+    };
+    // A missing second tap reads the parent with weight 0.
+    [(p, 0.75), second.map_or((p, 0.0), |q| (q, 0.25))]
+}
+
+/// c.b = R r, r = (b - A x) * norm at f's red unknowns (black residuals are zero right after a
+/// black update; other cells 0): the transpose of the prolongation, halved (the 2h stencil is 4x
+/// the h one), one axis at a time (x into `f.t1`, y into `f.t2`, z into `c.b`).
+fn restrict(exec: &Exec, f: &mut Level, c: &mut Level) {
+    let (fnn, cn) = (f.n, c.n);
+    let nred = f.nred;
+    let (xr, xb) = f.x.split_at(nred + 1);
+    let (nb, off, diag, b, norm) = (&f.nb, &f.off, &f.diag, &f.b, &f.norm);
+    let (rows, cells) = (&f.rows, &f.cells);
+    let (nx, cx) = (fnn[0], cn[0]);
+    // x: each fine row's residuals into a line padded with one zero before and two after.
+    row_chunks(exec, &mut f.t1, cx, |r0, tc| {
+        let mut line = vec![0.0f32; 2 * cx + 3];
+        for (ro, out) in tc.chunks_mut(cx).enumerate() {
+            let r = r0 + ro;
+            let base = r * nx;
+            line.fill(0.0);
+            for q in rows[r] as usize..rows[r + 1] as usize {
+                let (n, a) = (&nb[q], &off[q]);
+                let mut t = b[q] - diag[q] * xr[q];
+                for k in 0..6 {
+                    t -= a[k] * xb[n[k] as usize];
+                }
+                line[cells[q] as usize - base + 1] = t * norm[q];
+            }
+            for (o, w) in out.iter_mut().zip(line.windows(4).step_by(2)) {
+                *o = W4[0] * w[0] + W4[1] * w[1] + W4[2] * w[2] + W4[3] * w[3];
+            }
+        }
+    });
+    // y.
+    let (t1, ny) = (&f.t1, fnn[1]);
+    row_chunks(exec, &mut f.t2, cx, |r0, tc| {
+        for (ro, out) in tc.chunks_mut(cx).enumerate() {
+            let (j, z) = ((r0 + ro) % cn[1], (r0 + ro) / cn[1]);
+            out.fill(0.0);
+            for (y, w) in taps4(j, ny) {
+                let s = cx * (y + ny * z);
+                axpy_row(out, w, &t1[s..s + cx]);
+            }
+        }
+    });
+    // z, at the coarse unknowns.
+    let (t2, ccells, nz) = (&f.t2, &c.cells, fnn[2]);
     chunks(exec, &mut c.b, |s, bc| {
         for (o, v) in bc.iter_mut().enumerate() {
-            let p = ijk(&cn, ccells[s + o] as usize);
-            // Fine cells 2p - 1 ..= 2p + 2 along each axis, clipped to the grid.
-            let lo = p.map(|v| (2 * v).saturating_sub(1));
-            let hi = [0, 1, 2].map(|a| (2 * p[a] + 3).min(fnn[a]));
+            let [i, j, k] = ijk(&cn, ccells[s + o] as usize);
             let mut t = 0.0f32;
-            for z in lo[2]..hi[2] {
-                let wz = W4[z + 1 - 2 * p[2]];
-                for y in lo[1]..hi[1] {
-                    let wyz = W4[y + 1 - 2 * p[1]] * wz;
-                    let row = fnn[0] * (y + fnn[1] * z);
-                    // Only red fine unknowns carry a residual (x + y + z even); others read 0.
-                    let x0 = lo[0] + ((lo[0] + y + z) & 1);
-                    for x in (x0..hi[0]).step_by(2) {
-                        t += W4[x + 1 - 2 * p[0]] * wyz * fres[fmap[row + x] as usize];
-                    }
-                }
+            for (z, w) in taps4(k, nz) {
+                t += w * t2[i + cx * (j + cn[1] * z)];
             }
             *v = 0.5 * t;
         }
     });
 }
 
-/// f.x += P c.x: trilinear, normalised over the coarse cells that are not solid.
+/// f.x += P c.x: trilinear, normalised over the coarse cells that are not solid; one axis at a
+/// time (z into `f.t2`, y into `f.t1`, x at each fine unknown).
 fn prolong(exec: &Exec, f: &mut Level, c: &Level) {
-    let (fnorm, fpar, ftaps, cmap, cx) = (&f.norm, &f.parent, &f.taps, &c.map, &c.x);
-    let cs = [1, c.n[0], c.n[0] * c.n[1]];
+    let (fnn, cn) = (f.n, c.n);
+    let (cmap, cxv, cx) = (&c.map, &c.x, cn[0]);
+    // z, from the coarse unknowns (other cells read the ghost, 0).
+    row_chunks(exec, &mut f.t2, cx, |r0, tc| {
+        for (ro, out) in tc.chunks_mut(cx).enumerate() {
+            let (j, z) = ((r0 + ro) % cn[1], (r0 + ro) / cn[1]);
+            let [(p, wp), (q, wq)] = taps2(z, cn[2]);
+            let (sp, sq) = (cx * (j + cn[1] * p), cx * (j + cn[1] * q));
+            for (i, o) in out.iter_mut().enumerate() {
+                *o = wp * cxv[cmap[sp + i] as usize] + wq * cxv[cmap[sq + i] as usize];
+            }
+        }
+    });
+    // y.
+    let t2 = &f.t2;
+    row_chunks(exec, &mut f.t1, cx, |r0, tc| {
+        for (ro, out) in tc.chunks_mut(cx).enumerate() {
+            let (y, z) = ((r0 + ro) % fnn[1], (r0 + ro) / fnn[1]);
+            let [(p, wp), (q, wq)] = taps2(y, cn[1]);
+            let (sp, sq) = (cx * (p + cn[1] * z), cx * (q + cn[1] * z));
+            for (i, o) in out.iter_mut().enumerate() {
+                *o = wp * t2[sp + i] + wq * t2[sq + i];
+            }
+        }
+    });
+    // x, at the fine unknowns.
+    let (fnorm, fup, ftaps, t1) = (&f.norm, &f.up, &f.taps, &f.t1);
     let (fred, flen) = (f.nred, f.len);
     chunks(exec, &mut f.x, |s, xc| {
         for (o, v) in xc.iter_mut().enumerate() {
@@ -489,28 +569,14 @@ fn prolong(exec: &Exec, f: &mut Level, c: &Level) {
                 continue;
             }
             let q = pos - (pos > fred) as usize;
-            let (parent, bits) = (fpar[q] as usize, ftaps[q]);
-            // Second tap per axis: +-1 cell with weight 1/4, or the parent with weight 0.
-            let mut d = [0usize; 3];
-            let mut w = [0.0f32; 3];
-            for a in 0..3 {
-                if bits >> (3 + a) & 1 == 1 {
-                    w[a] = 0.25;
-                    d[a] = if bits >> a & 1 == 1 {
-                        cs[a]
-                    } else {
-                        cs[a].wrapping_neg()
-                    };
-                }
-            }
-            let at = |dx: usize, dy: usize, dz: usize| {
-                cx[cmap[parent.wrapping_add(dx).wrapping_add(dy).wrapping_add(dz)] as usize]
+            let (u, bits) = (fup[q] as usize, ftaps[q]);
+            // The second tap along x: +-1 coarse cell with weight 1/4, when inside.
+            let second = if bits >> 3 & 1 == 1 {
+                0.25 * t1[if bits & 1 == 1 { u + 1 } else { u - 1 }]
+            } else {
+                0.0
             };
-            let z0 = 0.75 * (0.75 * at(0, 0, 0) + w[0] * at(d[0], 0, 0))
-                + w[1] * (0.75 * at(0, d[1], 0) + w[0] * at(d[0], d[1], 0));
-            let z1 = 0.75 * (0.75 * at(0, 0, d[2]) + w[0] * at(d[0], 0, d[2]))
-                + w[1] * (0.75 * at(0, d[1], d[2]) + w[0] * at(d[0], d[1], d[2]));
-            *v += (0.75 * z0 + w[2] * z1) * fnorm[q];
+            *v += (0.75 * t1[u] + second) * fnorm[q];
         }
     });
 }
@@ -539,11 +605,10 @@ fn vcycle(exec: &Exec, levels: &mut [Level], l: usize) {
             sweep(exec, lv, true);
             sweep(exec, lv, false);
         }
-        red_residual(exec, lv);
     }
     {
         let (f, c) = levels.split_at_mut(l + 1);
-        restrict(exec, &f[l], &mut c[0]);
+        restrict(exec, &mut f[l], &mut c[0]);
     }
     vcycle(exec, levels, l + 1);
     {
@@ -585,4 +650,189 @@ pub(super) fn fine_kinds(
         }
     });
     kind
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::math::rng::{hash4, unit};
+
+    /// A fine level on an odd-sized grid (transfers clipped at every side) with 90% of its cells
+    /// liquid and unit couplings, its coarser levels, and random x and b.
+    fn two_levels(exec: &Exec, n: [usize; 3]) -> Vec<Level> {
+        let cellsn = n[0] * n[1] * n[2];
+        let u: Vec<f32> = (0..cellsn)
+            .map(|c| unit(hash4(7, c as u64, 0, 0)))
+            .collect();
+        let fluid: Vec<bool> = u.iter().map(|&v| v < 0.9).collect();
+        let mut cells = Vec::new();
+        let mut compact = vec![NONE; cellsn];
+        let mut nred = 0;
+        for parity in 0..2 {
+            for c in 0..cellsn {
+                let [i, j, k] = ijk(&n, c);
+                if fluid[c] && (i + j + k) & 1 == parity {
+                    compact[c] = cells.len() as u32;
+                    cells.push(c as u32);
+                }
+            }
+            if parity == 0 {
+                nred = cells.len();
+            }
+        }
+        let strides = [1, n[0], n[0] * n[1]];
+        let (mut lo, mut hi) = (vec![[NONE; 3]; cells.len()], vec![[NONE; 3]; cells.len()]);
+        let (mut alo, mut ahi) = (vec![[0.0; 3]; cells.len()], vec![[0.0; 3]; cells.len()]);
+        let mut diag = vec![0.0f64; cells.len()];
+        for (q, &c) in cells.iter().enumerate() {
+            let (c, p) = (c as usize, ijk(&n, c as usize));
+            for a in 0..3 {
+                if p[a] > 0 {
+                    diag[q] += 1.0;
+                    if compact[c - strides[a]] != NONE {
+                        (lo[q][a], alo[q][a]) = (compact[c - strides[a]], -1.0);
+                    }
+                }
+                if p[a] + 1 < n[a] {
+                    diag[q] += 1.0;
+                    if compact[c + strides[a]] != NONE {
+                        (hi[q][a], ahi[q][a]) = (compact[c + strides[a]], -1.0);
+                    }
+                }
+            }
+        }
+        // Air in 3% of the cells (an air cell makes its coarse cell air), solid in 7%.
+        let kind = u
+            .iter()
+            .map(|&v| match v {
+                v if v < 0.9 => FLUID,
+                v if v < 0.93 => AIR,
+                _ => SOLID,
+            })
+            .collect();
+        let mut mg = Multigrid::default();
+        mg.build(
+            exec,
+            FineSystem {
+                n,
+                nred,
+                cells: &cells,
+                compact: &compact,
+                diag: &diag,
+                lo: &lo,
+                hi: &hi,
+                alo: &alo,
+                ahi: &ahi,
+                kind,
+            },
+        );
+        let mut levels = mg.levels;
+        for (l, lv) in levels.iter_mut().enumerate() {
+            for (q, v) in lv.b.iter_mut().enumerate() {
+                *v = unit(hash4(8, l as u64, q as u64, 0)) - 0.5;
+            }
+            let (nred, len) = (lv.nred, lv.len);
+            for (pos, v) in lv.x.iter_mut().enumerate() {
+                let ghost = pos == nred || pos == len + 1;
+                *v = if ghost {
+                    0.0
+                } else {
+                    unit(hash4(9, l as u64, pos as u64, 0)) - 0.5
+                };
+            }
+        }
+        levels
+    }
+
+    /// Trilinear weight of coarse cell `c` for fine cell `f` (0 off its 8 taps).
+    fn weight(f: [usize; 3], c: [usize; 3], cn: [usize; 3]) -> f32 {
+        (0..3)
+            .map(|a| {
+                let p = f[a] / 2;
+                let second = if f[a] % 2 == 1 {
+                    (p + 1 < cn[a]).then_some(p + 1)
+                } else {
+                    p.checked_sub(1)
+                };
+                if c[a] == p {
+                    0.75
+                } else if Some(c[a]) == second {
+                    0.25
+                } else {
+                    0.0
+                }
+            })
+            .product()
+    }
+
+    /// x of unknown q of a level ([red, ghost, black, ghost]).
+    fn xq(lv: &Level, q: usize) -> f32 {
+        lv.x[q + (q >= lv.nred) as usize]
+    }
+
+    /// The axis-by-axis transfers give the sums of their definitions: restriction
+    /// c.b_Q = 1/2 sum_F w(F, Q) r_F norm_F over red fine unknowns F (r = b - A x), prolongation
+    /// x_F += norm_F sum_Q w(F, Q) x_Q over coarse unknowns Q. The definitions sum in another
+    /// order, in f64: 1e-5 is a few f32 roundings of sums of order 1.
+    #[test]
+    fn transfers_match_their_definitions() {
+        for workers in [1, 2] {
+            let exec = Exec::new(workers).unwrap();
+            // The last is cut into several chunks.
+            for n in [[11usize, 7, 6], [16, 9, 13], [40, 33, 21]] {
+                let mut levels = two_levels(&exec, n);
+                let (f, c) = levels.split_at_mut(1);
+                let (f, c) = (&mut f[0], &mut c[0]);
+                assert!(
+                    c.len > c.n.iter().product::<usize>() / 2,
+                    "{n:?}: {}",
+                    c.len
+                );
+                let fx: Vec<f32> = (0..f.len).map(|q| xq(f, q)).collect();
+                let res = |q: usize| {
+                    let mut t = f.b[q] as f64 - f.diag[q] as f64 * fx[q] as f64;
+                    let other = if q < f.nred { f.nred } else { 0 };
+                    for k in 0..6 {
+                        let p = f.nb[q][k] as usize;
+                        // Ghost slots (missing neighbours) carry weight 0.
+                        if f.off[q][k] != 0.0 {
+                            t -= f.off[q][k] as f64 * fx[other + p] as f64;
+                        }
+                    }
+                    t * f.norm[q] as f64
+                };
+                let pf: Vec<_> = f.cells.iter().map(|&v| ijk(&f.n, v as usize)).collect();
+                let pc: Vec<_> = c.cells.iter().map(|&v| ijk(&c.n, v as usize)).collect();
+                let rf: Vec<f64> = (0..f.nred).map(res).collect();
+                let want: Vec<f64> = (0..c.len)
+                    .map(|qc| {
+                        0.5 * (0..f.nred)
+                            .map(|q| weight(pf[q], pc[qc], c.n) as f64 * rf[q])
+                            .sum::<f64>()
+                    })
+                    .collect();
+                restrict(&exec, f, c);
+                for (q, (&got, &w)) in c.b.iter().zip(&want).enumerate() {
+                    assert!(
+                        (got as f64 - w).abs() < 1e-5,
+                        "restrict {n:?} {q}: {got} {w}"
+                    );
+                }
+                let cx: Vec<f32> = (0..c.len).map(|q| xq(c, q)).collect();
+                let want: Vec<f64> = (0..f.len)
+                    .map(|q| {
+                        let s: f64 = (0..c.len)
+                            .map(|qc| weight(pf[q], pc[qc], c.n) as f64 * cx[qc] as f64)
+                            .sum();
+                        fx[q] as f64 + s * f.norm[q] as f64
+                    })
+                    .collect();
+                prolong(&exec, f, c);
+                for (q, &w) in want.iter().enumerate() {
+                    let got = xq(f, q) as f64;
+                    assert!((got - w).abs() < 1e-5, "prolong {n:?} {q}: {got} {w}");
+                }
+            }
+        }
+    }
 }
