@@ -63,6 +63,69 @@ pub struct PressureSolver {
     nb: Vec<[u32; 6]>,
     off: Vec<[f32; 6]>,
     mg: Multigrid,
+    /// Dense cell -> unknown (NONE outside the liquid).
+    compact: Vec<u32>,
+}
+
+/// Numbers the liquid cells (`cells`: unknown -> cell, `compact`: cell -> unknown or NONE) in
+/// lexicographic order, or red (i + j + k even) then black, each lexicographic, when `colours`;
+/// returns the red count (0 without colours). Each run of rows lists its cells, the lists are
+/// joined in order and each run numbers its cells from its lists' places: the serial numbering,
+/// over the workers.
+fn number_unknowns(
+    exec: &Exec,
+    n: [usize; 3],
+    fluid: &[bool],
+    colours: bool,
+    cells: &mut Vec<u32>,
+    compact: &mut Vec<u32>,
+) -> usize {
+    let [nx, ny, nz] = n;
+    let per = VCHUNK.div_ceil(nx);
+    let lists: Vec<[Vec<u32>; 2]> = exec.map_ranges(ny * nz, per, |rows| {
+        let mut l = [Vec::new(), Vec::new()];
+        for r in rows {
+            let (row, parity) = (r * nx, (r % ny + r / ny) & 1);
+            for i in 0..nx {
+                if fluid[row + i] {
+                    let colour = if colours { (i + parity) & 1 } else { 0 };
+                    l[colour].push((row + i) as u32);
+                }
+            }
+        }
+        l
+    });
+    cells.clear();
+    for colour in 0..2 {
+        for l in &lists {
+            cells.extend_from_slice(&l[colour]);
+        }
+    }
+    let nred: usize = lists.iter().map(|l| l[0].len()).sum();
+    let (mut red, mut black) = (0, nred);
+    let first: Vec<[usize; 2]> = lists
+        .iter()
+        .map(|l| {
+            let f = [red, black];
+            (red, black) = (red + l[0].len(), black + l[1].len());
+            f
+        })
+        .collect();
+    compact.resize(nx * ny * nz, NONE);
+    exec.chunks_mut(compact, per * nx, |s, cc| {
+        let run = s / (per * nx);
+        cc.fill(NONE);
+        for colour in 0..2 {
+            for (o, &c) in lists[run][colour].iter().enumerate() {
+                cc[c as usize - s] = (first[run][colour] + o) as u32;
+            }
+        }
+    });
+    if colours {
+        nred
+    } else {
+        0
+    }
 }
 
 #[inline]
@@ -121,35 +184,9 @@ impl PressureSolver {
         // Compact unknowns in lexicographic order (MIC(0)), or red (i + j + k even) then black,
         // each lexicographic (multigrid: each colour is updated from the other alone).
         let mg = pr.preconditioner == PressurePreconditioner::Multigrid;
-        let mut compact = vec![NONE; ncell];
-        self.cells.clear();
-        let mut nred = 0;
-        if mg {
-            let [nx, ny, nz] = dims.n;
-            for parity in 0..2 {
-                for k in 0..nz {
-                    for j in 0..ny {
-                        let row = nx * (j + ny * k);
-                        for i in ((j + k + parity) & 1..nx).step_by(2) {
-                            if pr.fluid[row + i] {
-                                compact[row + i] = self.cells.len() as u32;
-                                self.cells.push((row + i) as u32);
-                            }
-                        }
-                    }
-                }
-                if parity == 0 {
-                    nred = self.cells.len();
-                }
-            }
-        } else {
-            for (c, &f) in pr.fluid.iter().enumerate() {
-                if f {
-                    compact[c] = self.cells.len() as u32;
-                    self.cells.push(c as u32);
-                }
-            }
-        }
+        let mut numbering = std::mem::take(&mut self.compact);
+        let nred = number_unknowns(exec, dims.n, pr.fluid, mg, &mut self.cells, &mut numbering);
+        let compact = &numbering;
         let n = self.cells.len();
         let strides = [1usize, dims.n[0], dims.layer()];
         // Matrix rows.
@@ -305,9 +342,18 @@ impl PressureSolver {
         self.mg = mgrid;
 
         // Pressure for the next warm start.
-        self.pressure.iter_mut().for_each(|p| *p = 0.0);
-        for (q, &c) in self.cells.iter().enumerate() {
-            self.pressure[c as usize] = (x[q] / to_x) as f32;
+        {
+            let x = &x;
+            exec.chunks_mut(&mut self.pressure, VCHUNK, |s, pc| {
+                for (o, p) in pc.iter_mut().enumerate() {
+                    let q = compact[s + o];
+                    *p = if q == NONE {
+                        0.0
+                    } else {
+                        (x[q as usize] / to_x) as f32
+                    };
+                }
+            });
         }
 
         // Velocity update on faces touching liquid.
@@ -370,6 +416,7 @@ impl PressureSolver {
                 }
             });
         }
+        self.compact = numbering;
         stats
     }
 
@@ -663,6 +710,46 @@ mod tests {
             umax = u.c[a].iter().fold(umax, |m, v| m.max(v.abs() as f64));
         }
         (st, dmax / umax, solver.pressure.clone(), u)
+    }
+
+    /// The numbering over the workers is the serial one: lexicographic, or red then black, each
+    /// lexicographic; on a grid cut into several runs of rows.
+    #[test]
+    fn unknowns_are_numbered_as_one_serial_pass_numbers_them() {
+        let n = [37usize, 29, 23];
+        let fluid: Vec<bool> = (0..n[0] * n[1] * n[2])
+            .map(|c| unit(hash4(3, c as u64, 0, 0)) < 0.6)
+            .collect();
+        for colours in [false, true] {
+            let (mut want, mut nred) = (Vec::new(), 0);
+            for parity in 0..2 {
+                for (c, &f) in fluid.iter().enumerate() {
+                    let (i, j, k) = (c % n[0], c / n[0] % n[1], c / (n[0] * n[1]));
+                    if f && (!colours && parity == 0 || colours && (i + j + k) % 2 == parity) {
+                        want.push(c as u32);
+                    }
+                }
+                if colours && parity == 0 {
+                    nred = want.len();
+                }
+            }
+            for workers in [1, 2, 3] {
+                let exec = Exec::new(workers).unwrap();
+                // Stale buffers, as a solver reuses them.
+                let (mut cells, mut compact) = (vec![7u32; 5], vec![3u32; 11]);
+                let r = number_unknowns(&exec, n, &fluid, colours, &mut cells, &mut compact);
+                assert_eq!(
+                    (r, &cells),
+                    (nred, &want),
+                    "colours {colours}, {workers} workers"
+                );
+                let mut inverse = vec![NONE; fluid.len()];
+                for (q, &c) in want.iter().enumerate() {
+                    inverse[c as usize] = q as u32;
+                }
+                assert_eq!(compact, inverse, "colours {colours}, {workers} workers");
+            }
+        }
     }
 
     #[test]
