@@ -37,10 +37,10 @@ pub(super) struct FineSystem<'a> {
     /// Dense cell -> unknown (u32::MAX outside the liquid).
     pub compact: &'a [u32],
     pub diag: &'a [f64],
-    pub lo: &'a [[u32; 3]],
-    pub hi: &'a [[u32; 3]],
-    pub alo: &'a [[f64; 3]],
-    pub ahi: &'a [[f64; 3]],
+    /// Neighbours -x -y -z +x +y +z (any index when missing) and their coefficients (0 when
+    /// missing).
+    pub nb: &'a [[u32; 6]],
+    pub off: &'a [[f32; 6]],
     /// Cell kinds of the fine grid (FLUID for unknowns, AIR, SOLID).
     pub kind: Vec<u8>,
 }
@@ -150,27 +150,23 @@ fn fine_level(exec: &Exec, lv: &mut Level, f: FineSystem) {
     lv.nb.resize(len, [0; 6]);
     lv.off.resize(len, [0.0; 6]);
     lv.invd.resize(len, 0.0);
-    let (lo, hi, alo, ahi, diag) = (f.lo, f.hi, f.alo, f.ahi, f.diag);
+    let (fnb, foff, diag) = (f.nb, f.off, f.diag);
     let (nb, off, invd) = (&mut lv.nb, &mut lv.off, &mut lv.invd);
     exec.chunks_mut3(nb, off, invd, CH, |s, nbc, offc, dc| {
         for o in 0..nbc.len() {
             let q = s + o;
             let red = q < nred;
             let ghost = if red { nblack } else { nred } as u32;
-            let local = |v: u32| {
-                if v == NONE {
+            for k in 0..6 {
+                let (v, a) = (fnb[q][k], foff[q][k]);
+                nbc[o][k] = if a == 0.0 {
                     ghost
                 } else if red {
                     v - nred as u32
                 } else {
                     v
-                }
-            };
-            for a in 0..3 {
-                nbc[o][a] = local(lo[q][a]);
-                nbc[o][a + 3] = local(hi[q][a]);
-                offc[o][a] = alo[q][a] as f32;
-                offc[o][a + 3] = ahi[q][a] as f32;
+                };
+                offc[o][k] = a;
             }
             dc[o] = if diag[q] > 0.0 {
                 (1.0 / diag[q]) as f32
@@ -681,8 +677,8 @@ mod tests {
             }
         }
         let strides = [1, n[0], n[0] * n[1]];
-        let (mut lo, mut hi) = (vec![[NONE; 3]; cells.len()], vec![[NONE; 3]; cells.len()]);
-        let (mut alo, mut ahi) = (vec![[0.0; 3]; cells.len()], vec![[0.0; 3]; cells.len()]);
+        let mut nb = vec![[0u32; 6]; cells.len()];
+        let mut off = vec![[0.0f32; 6]; cells.len()];
         let mut diag = vec![0.0f64; cells.len()];
         for (q, &c) in cells.iter().enumerate() {
             let (c, p) = (c as usize, ijk(&n, c as usize));
@@ -690,13 +686,13 @@ mod tests {
                 if p[a] > 0 {
                     diag[q] += 1.0;
                     if compact[c - strides[a]] != NONE {
-                        (lo[q][a], alo[q][a]) = (compact[c - strides[a]], -1.0);
+                        (nb[q][a], off[q][a]) = (compact[c - strides[a]], -1.0);
                     }
                 }
                 if p[a] + 1 < n[a] {
                     diag[q] += 1.0;
                     if compact[c + strides[a]] != NONE {
-                        (hi[q][a], ahi[q][a]) = (compact[c + strides[a]], -1.0);
+                        (nb[q][a + 3], off[q][a + 3]) = (compact[c + strides[a]], -1.0);
                     }
                 }
             }
@@ -719,10 +715,8 @@ mod tests {
                 cells: &cells,
                 compact: &compact,
                 diag: &diag,
-                lo: &lo,
-                hi: &hi,
-                alo: &alo,
-                ahi: &ahi,
+                nb: &nb,
+                off: &off,
                 kind,
             },
         );

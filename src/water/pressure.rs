@@ -49,17 +49,14 @@ pub struct PressureSolver {
     pub pressure: Vec<f32>,
     cells: Vec<u32>,
     diag: Vec<f64>,
-    lo: Vec<[u32; 3]>,
-    hi: Vec<[u32; 3]>,
-    alo: Vec<[f64; 3]>,
-    ahi: Vec<[f64; 3]>,
     precon: Vec<f64>,
     /// alo * precon(lower neighbour), for the forward sweep.
     lcoef: Vec<[f64; 3]>,
     /// ahi * precon(row), for the backward sweep.
     ucoef: Vec<[f64; 3]>,
-    /// The matrix for the matvec: neighbours -x -y -z +x +y +z (the row itself when missing, with
-    /// a zero coefficient) and their coefficients (face fractions: exact in f32).
+    /// The matrix rows: neighbours -x -y -z +x +y +z (the row itself when missing, with a zero
+    /// coefficient; a present one's is -w, w > 0) and their coefficients (face fractions: exact
+    /// in f32).
     nb: Vec<[u32; 6]>,
     off: Vec<[f32; 6]>,
     mg: Multigrid,
@@ -191,10 +188,8 @@ impl PressureSolver {
         let strides = [1usize, dims.n[0], dims.layer()];
         // Matrix rows.
         self.diag.resize(n, 0.0);
-        self.lo.resize(n, [NONE; 3]);
-        self.hi.resize(n, [NONE; 3]);
-        self.ahi.resize(n, [0.0; 3]);
-        self.alo.resize(n, [0.0; 3]);
+        self.nb.resize(n, [0; 6]);
+        self.off.resize(n, [0.0; 6]);
         let mut b = vec![0.0f64; n];
         let (cells, compact) = (&self.cells, &compact);
         // The two faces of cell ijk along axis a (low, high).
@@ -203,21 +198,21 @@ impl PressureSolver {
             let fl = ijk[0] + f[0] * (ijk[1] + f[1] * ijk[2]);
             (fl, fl + [1, f[0], f[0] * f[1]][a])
         };
-        // Diagonal and neighbours (a liquid neighbour couples, an air one adds the ghost-fluid
-        // term), one pass per group of arrays, each over the workers.
+        // Diagonal and neighbours (a liquid neighbour couples through -w of the shared face, an
+        // air one adds the ghost-fluid term), then the right-hand side, each over the workers.
         exec.chunks_mut3(
             &mut self.diag,
-            &mut self.lo,
-            &mut self.hi,
+            &mut self.nb,
+            &mut self.off,
             VCHUNK,
-            |s, dc, lc, hc| {
-                for (o, ((diag, lo), hi)) in dc.iter_mut().zip(lc).zip(hc).enumerate() {
+            |s, dc, nc, oc| {
+                for (o, ((diag, nb), off)) in dc.iter_mut().zip(nc).zip(oc).enumerate() {
                     let q = s + o;
                     let c = cells[q] as usize;
                     let ijk = dims.ijk(c);
                     *diag = 0.0;
-                    *lo = [NONE; 3];
-                    *hi = [NONE; 3];
+                    *nb = [q as u32; 6];
+                    *off = [0.0; 6];
                     for a in 0..3 {
                         let (fl, fh) = faces(ijk, a);
                         let w = pr.open[a][fl];
@@ -225,7 +220,7 @@ impl PressureSolver {
                             let nc = c - strides[a];
                             if compact[nc] != NONE {
                                 *diag += w as f64;
-                                lo[a] = compact[nc];
+                                (nb[a], off[a]) = (compact[nc], -w);
                             } else {
                                 *diag += (w / theta(pr.liquid_phi[c], pr.liquid_phi[nc])) as f64;
                             }
@@ -235,7 +230,7 @@ impl PressureSolver {
                             let nc = c + strides[a];
                             if compact[nc] != NONE {
                                 *diag += w as f64;
-                                hi[a] = compact[nc];
+                                (nb[a + 3], off[a + 3]) = (compact[nc], -w);
                             } else {
                                 *diag += (w / theta(pr.liquid_phi[c], pr.liquid_phi[nc])) as f64;
                             }
@@ -244,52 +239,16 @@ impl PressureSolver {
                 }
             },
         );
-        // Off-diagonals: -w of the shared face (the low one of q is the high one of its low
-        // neighbour), and the right-hand side.
-        let (lo, hi, diag) = (&self.lo, &self.hi, &self.diag);
-        exec.chunks_mut3(
-            &mut self.alo,
-            &mut self.ahi,
-            &mut b,
-            VCHUNK,
-            |s, lc, hc, bc| {
-                for (o, ((alo, ahi), bq)) in lc.iter_mut().zip(hc).zip(bc).enumerate() {
-                    let q = s + o;
-                    let ijk = dims.ijk(cells[q] as usize);
-                    for a in 0..3 {
-                        let (fl, fh) = faces(ijk, a);
-                        alo[a] = if lo[q][a] != NONE {
-                            -(pr.open[a][fl] as f64)
-                        } else {
-                            0.0
-                        };
-                        ahi[a] = if hi[q][a] != NONE {
-                            -(pr.open[a][fh] as f64)
-                        } else {
-                            0.0
-                        };
-                    }
-                    *bq = if diag[q] > 0.0 {
-                        -outflow(dims, u, pr.open, pr.solid_vel, ijk[0], ijk[1], ijk[2])
-                    } else {
-                        0.0
-                    };
-                }
-            },
-        );
-        self.nb.resize(n, [0; 6]);
-        self.off.resize(n, [0.0; 6]);
-        let (alo, ahi) = (&self.alo, &self.ahi);
-        exec.chunks_mut2(&mut self.nb, &mut self.off, VCHUNK, |s, nc, oc| {
-            for (o, (nb, off)) in nc.iter_mut().zip(oc).enumerate() {
+        let diag = &self.diag;
+        exec.chunks_mut(&mut b, VCHUNK, |s, bc| {
+            for (o, bq) in bc.iter_mut().enumerate() {
                 let q = s + o;
-                for a in 0..3 {
-                    let (l, h) = (lo[q][a], hi[q][a]);
-                    nb[a] = if l != NONE { l } else { q as u32 };
-                    nb[a + 3] = if h != NONE { h } else { q as u32 };
-                    off[a] = alo[q][a] as f32;
-                    off[a + 3] = ahi[q][a] as f32;
-                }
+                let ijk = dims.ijk(cells[q] as usize);
+                *bq = if diag[q] > 0.0 {
+                    -outflow(dims, u, pr.open, pr.solid_vel, ijk[0], ijk[1], ijk[2])
+                } else {
+                    0.0
+                };
             }
         });
         let mut mgrid = std::mem::take(&mut self.mg);
@@ -302,10 +261,8 @@ impl PressureSolver {
                     cells: &self.cells,
                     compact,
                     diag: &self.diag,
-                    lo: &self.lo,
-                    hi: &self.hi,
-                    alo: &self.alo,
-                    ahi: &self.ahi,
+                    nb: &self.nb,
+                    off: &self.off,
                     kind: fine_kinds(exec, dims.n, compact, pr.open),
                 },
             );
@@ -431,15 +388,15 @@ impl PressureSolver {
             }
             let mut e = d;
             for a in 0..3 {
-                let l = self.lo[q][a];
-                if l == NONE {
+                let al = self.off[q][a] as f64;
+                if al == 0.0 {
                     continue;
                 }
-                let l = l as usize;
+                let l = self.nb[q][a] as usize;
                 let pc = self.precon[l];
-                let al = self.alo[q][a];
                 e -= (al * pc) * (al * pc);
-                let others = self.ahi[l][(a + 1) % 3] + self.ahi[l][(a + 2) % 3];
+                let up = |b: usize| self.off[l][3 + (a + b) % 3] as f64;
+                let others = up(1) + up(2);
                 e -= MIC_TAU * al * others * pc * pc;
             }
             if e < MIC_SIGMA * d {
@@ -451,13 +408,10 @@ impl PressureSolver {
         self.ucoef.resize(n, [0.0; 3]);
         for q in 0..n {
             for a in 0..3 {
-                let l = self.lo[q][a];
-                self.lcoef[q][a] = if l != NONE {
-                    self.alo[q][a] * self.precon[l as usize]
-                } else {
-                    0.0
-                };
-                self.ucoef[q][a] = self.ahi[q][a] * self.precon[q];
+                let l = self.nb[q][a] as usize;
+                // A missing neighbour (itself, coefficient 0) gives 0.
+                self.lcoef[q][a] = self.off[q][a] as f64 * self.precon[l];
+                self.ucoef[q][a] = self.off[q][a + 3] as f64 * self.precon[q];
             }
         }
     }
@@ -465,23 +419,21 @@ impl PressureSolver {
     /// z = M^-1 r (MIC(0): forward then backward substitution, sequential).
     fn apply_precon(&self, r: &[f64], z: &mut [f64]) {
         let n = r.len();
-        let (lo, lc, hi, uc, pc) = (&self.lo, &self.lcoef, &self.hi, &self.ucoef, &self.precon);
+        let (nb, lc, uc, pc) = (&self.nb, &self.lcoef, &self.ucoef, &self.precon);
+        // Missing neighbours are the row itself with a zero coefficient.
         for q in 0..n {
             let mut t = r[q];
-            let (l, c) = (&lo[q], &lc[q]);
-            // Missing neighbours have a zero coefficient: index the row itself instead of branching.
+            let (l, c) = (&nb[q], &lc[q]);
             for a in 0..3 {
-                let li = if l[a] != NONE { l[a] as usize } else { q };
-                t -= c[a] * z[li];
+                t -= c[a] * z[l[a] as usize];
             }
             z[q] = t * pc[q];
         }
         for q in (0..n).rev() {
             let mut t = z[q];
-            let (h, c) = (&hi[q], &uc[q]);
+            let (h, c) = (&nb[q], &uc[q]);
             for a in 0..3 {
-                let hi_q = if h[a] != NONE { h[a] as usize } else { q };
-                t -= c[a] * z[hi_q];
+                t -= c[a] * z[h[a + 3] as usize];
             }
             z[q] = t * pc[q];
         }
