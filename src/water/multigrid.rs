@@ -5,8 +5,8 @@
 //! fluid), coarse levels the 7-point Laplacian rediscretised at 2h, trilinear prolongation and
 //! its transpose (halved) as restriction.
 //!
-//! Every unknown is updated from the other colour only, and every transfer is a gather in a fixed
-//! order: the result is bit-identical for any worker count. The V-cycle runs in f32.
+//! Every unknown is updated from the other colour only, and every transfer sums row by row in a
+//! fixed order: the result is bit-identical for any worker count. The V-cycle runs in f32.
 
 use crate::par::Exec;
 

@@ -50,9 +50,9 @@ pub struct PressureSolver {
     cells: Vec<u32>,
     diag: Vec<f64>,
     precon: Vec<f64>,
-    /// alo * precon(lower neighbour), for the forward sweep.
+    /// off[a] * precon(nb[a]) (the lower neighbours), for the forward sweep.
     lcoef: Vec<[f64; 3]>,
-    /// ahi * precon(row), for the backward sweep.
+    /// off[a + 3] * precon(row), for the backward sweep.
     ucoef: Vec<[f64; 3]>,
     /// The matrix rows: neighbours -x -y -z +x +y +z (the row itself when missing, with a zero
     /// coefficient; a present one's is -w, w > 0) and their coefficients (face fractions: exact
@@ -326,7 +326,6 @@ impl PressureSolver {
             let f = dims.face_n(a);
             let lsize = f[0] * f[1];
             let (open, us) = (&pr.open[a], &pr.solid_vel.c[a]);
-            let compact = &compact;
             let xf = &xf;
             exec.chunks_mut2(&mut u.c[a], &mut valid[a], lsize, |s, uc, vc| {
                 let k = s / lsize;
@@ -358,7 +357,6 @@ impl PressureSolver {
                         *uf = us[fi];
                         continue;
                     }
-                    let (ql, qh) = (compact[cl], compact[ch]);
                     let grad = if fl && fh {
                         xf(ch) - xf(cl)
                     } else if fl {
@@ -368,7 +366,6 @@ impl PressureSolver {
                         let t = theta(pr.liquid_phi[ch], pr.liquid_phi[cl]) as f64;
                         xf(ch) / t
                     };
-                    let _ = (ql, qh);
                     *uf = (*uf as f64 - grad) as f32;
                 }
             });
