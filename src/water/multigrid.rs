@@ -8,6 +8,7 @@
 //! Every unknown is updated from the other colour only, and every transfer sums row by row in a
 //! fixed order: the result is bit-identical for any worker count. The V-cycle runs in f32.
 
+use super::pressure::number_unknowns;
 use crate::par::Exec;
 
 const NONE: u32 = u32::MAX;
@@ -58,7 +59,12 @@ struct Level {
     kind: Vec<u8>,
     /// Neighbour positions in the other colour's slice (its ghost when missing): -x, -y, -z, +x, +y, +z.
     nb: Vec<[u32; 6]>,
+    /// Their coefficients (0 for the ghost), kept only for the rows where one is neither 0 nor
+    /// -1 (`general`); every other row couples with -1 (the ghost reads 0). Coarse levels keep
+    /// none (their stencil is the unit 7-point one).
     off: Vec<[f32; 6]>,
+    /// Per unknown: its row is in `off` (index `general[q]`), else u32::MAX.
+    general: Vec<u32>,
     invd: Vec<f32>,
     diag: Vec<f32>,
     /// 1 / (sum of the trilinear weights of the coarser level's non-solid cells), per unknown.
@@ -148,11 +154,9 @@ fn fine_level(exec: &Exec, lv: &mut Level, f: FineSystem) {
     let nred = f.nred;
     let nblack = len - nred;
     lv.nb.resize(len, [0; 6]);
-    lv.off.resize(len, [0.0; 6]);
     lv.invd.resize(len, 0.0);
     let (fnb, foff, diag) = (f.nb, f.off, f.diag);
-    let (nb, off, invd) = (&mut lv.nb, &mut lv.off, &mut lv.invd);
-    exec.chunks_mut3(nb, off, invd, CH, |s, nbc, offc, dc| {
+    exec.chunks_mut2(&mut lv.nb, &mut lv.invd, CH, |s, nbc, dc| {
         for o in 0..nbc.len() {
             let q = s + o;
             let red = q < nred;
@@ -166,7 +170,6 @@ fn fine_level(exec: &Exec, lv: &mut Level, f: FineSystem) {
                 } else {
                     v
                 };
-                offc[o][k] = a;
             }
             dc[o] = if diag[q] > 0.0 {
                 (1.0 / diag[q]) as f32
@@ -175,6 +178,23 @@ fn fine_level(exec: &Exec, lv: &mut Level, f: FineSystem) {
             };
         }
     });
+    // The rows with a coefficient other than 0 and -1 (faces a solid cuts), in order.
+    let rows: Vec<u32> = exec
+        .map_ranges(len, CH, |r| {
+            r.filter(|&q| foff[q].iter().any(|&a| a != 0.0 && a != -1.0))
+                .map(|q| q as u32)
+                .collect::<Vec<u32>>()
+        })
+        .concat();
+    lv.off.clear();
+    lv.off.extend(rows.iter().map(|&q| foff[q as usize]));
+    lv.general.clear();
+    if !rows.is_empty() {
+        lv.general.resize(len, NONE);
+        for (g, &q) in rows.iter().enumerate() {
+            lv.general[q as usize] = g as u32;
+        }
+    }
     alloc_vectors(lv);
 }
 
@@ -223,9 +243,8 @@ fn coarse_level(exec: &Exec, f: &Level, c: &mut Level) {
     c.kind.resize(cells, SOLID);
     let fk = &f.kind;
     let fnn = f.n;
-    chunks(exec, &mut c.kind, |s, kc| {
-        for (o, kv) in kc.iter_mut().enumerate() {
-            let [i, j, k] = ijk(&n, s + o);
+    for_rows(exec, &mut c.kind, n, |_, [j, k], row| {
+        for (i, kv) in row.iter_mut().enumerate() {
             let (mut air, mut fluid) = (false, false);
             for dz in 0..2 {
                 let z = 2 * k + dz;
@@ -259,76 +278,66 @@ fn coarse_level(exec: &Exec, f: &Level, c: &mut Level) {
             };
         }
     });
-    // Unknowns: red then black, each in lexicographic order.
-    c.cells.clear();
-    for parity in 0..2 {
-        for cc in 0..cells {
-            let [i, j, k] = ijk(&n, cc);
-            if c.kind[cc] == FLUID && (i + j + k) & 1 == parity {
-                c.cells.push(cc as u32);
-            }
-        }
-        if parity == 0 {
-            c.nred = c.cells.len();
-        }
-    }
+    // Unknowns: red then black, each in lexicographic order (numbered as the fine ones are),
+    // then each cell's position in x.
+    let kind = &c.kind;
+    let fluid = |cc: usize| kind[cc] == FLUID;
+    c.nred = number_unknowns(exec, n, fluid, true, &mut c.cells, &mut c.map);
     c.len = c.cells.len();
-    c.map.clear();
-    c.map.resize(cells, c.nred as u32);
-    for (q, &cc) in c.cells.iter().enumerate() {
-        c.map[cc as usize] = (q + (q >= c.nred) as usize) as u32;
-    }
+    let nred = c.nred as u32;
+    chunks(exec, &mut c.map, |_, mc| {
+        for m in mc {
+            *m = if *m == NONE {
+                nred
+            } else {
+                *m + (*m >= nred) as u32
+            };
+        }
+    });
     let (nred, len) = (c.nred, c.len);
     let nblack = len - nred;
     c.nb.resize(len, [0; 6]);
-    c.off.resize(len, [0.0; 6]);
+    c.off.clear();
+    c.general.clear();
     c.invd.resize(len, 0.0);
     let (kind, map, ccells) = (&c.kind, &c.map, &c.cells);
     let strides = [1usize, n[0], n[0] * n[1]];
-    exec.chunks_mut3(
-        &mut c.nb,
-        &mut c.off,
-        &mut c.invd,
-        CH,
-        |s, nbc, offc, dc| {
-            for o in 0..nbc.len() {
-                let q = s + o;
-                let red = q < nred;
-                let ghost = if red { nblack } else { nred } as u32;
-                let cc = ccells[q] as usize;
-                let p = ijk(&n, cc);
-                let mut d = 0.0f32;
-                for a in 0..3 {
-                    for (side, slot) in [(0usize, a), (1, a + 3)] {
-                        nbc[o][slot] = ghost;
-                        offc[o][slot] = 0.0;
-                        let nc = if side == 0 {
-                            if p[a] == 0 {
-                                continue;
-                            }
-                            cc - strides[a]
-                        } else {
-                            if p[a] + 1 >= n[a] {
-                                continue;
-                            }
-                            cc + strides[a]
-                        };
-                        match kind[nc] {
-                            FLUID => {
-                                let v = map[nc];
-                                nbc[o][slot] = if red { v - nred as u32 - 1 } else { v };
-                                offc[o][slot] = -1.0;
-                                d += 1.0;
-                            }
-                            AIR => d += 1.0,
-                            _ => {}
+    exec.chunks_mut2(&mut c.nb, &mut c.invd, CH, |s, nbc, dc| {
+        for o in 0..nbc.len() {
+            let q = s + o;
+            let red = q < nred;
+            let ghost = if red { nblack } else { nred } as u32;
+            let cc = ccells[q] as usize;
+            let p = ijk(&n, cc);
+            let mut d = 0.0f32;
+            for a in 0..3 {
+                for (side, slot) in [(0usize, a), (1, a + 3)] {
+                    nbc[o][slot] = ghost;
+                    let nc = if side == 0 {
+                        if p[a] == 0 {
+                            continue;
                         }
+                        cc - strides[a]
+                    } else {
+                        if p[a] + 1 >= n[a] {
+                            continue;
+                        }
+                        cc + strides[a]
+                    };
+                    match kind[nc] {
+                        FLUID => {
+                            let v = map[nc];
+                            nbc[o][slot] = if red { v - nred as u32 - 1 } else { v };
+                            d += 1.0;
+                        }
+                        AIR => d += 1.0,
+                        _ => {}
                     }
                 }
-                dc[o] = if d > 0.0 { 1.0 / d } else { 0.0 };
             }
-        },
-    );
+            dc[o] = if d > 0.0 { 1.0 / d } else { 0.0 };
+        }
+    });
     alloc_vectors(c);
 }
 
@@ -392,6 +401,36 @@ fn for_taps(parent: usize, bits: u8, cs: [usize; 3], mut f: impl FnMut(usize, f3
     }
 }
 
+/// A level's couplings as the sweeps read them: `general` rows with their coefficients, the
+/// others -1 to every neighbour (0 to the ghost, which reads 0).
+#[derive(Clone, Copy)]
+struct Rows<'a> {
+    general: &'a [u32],
+    off: &'a [[f32; 6]],
+}
+
+impl Rows<'_> {
+    /// t - sum_k a_qk other[n_k]: for a unit row t + sum_k other[n_k], the same operations
+    /// (t - (-1) y = t + y exactly).
+    #[inline(always)]
+    fn couple(&self, mut t: f32, q: usize, n: &[u32; 6], other: &[f32]) -> f32 {
+        match self.general.get(q) {
+            Some(&g) if g != NONE => {
+                let a = &self.off[g as usize];
+                for k in 0..6 {
+                    t -= a[k] * other[n[k] as usize];
+                }
+            }
+            _ => {
+                for k in 0..6 {
+                    t += other[n[k] as usize];
+                }
+            }
+        }
+        t
+    }
+}
+
 /// One colour's Gauss-Seidel update (red when `red`), reading the other colour.
 fn sweep(exec: &Exec, lv: &mut Level, red: bool) {
     let nred = lv.nred;
@@ -402,16 +441,15 @@ fn sweep(exec: &Exec, lv: &mut Level, red: bool) {
         let nb = xb.len() - 1;
         (&mut xb[..nb], &*xr, nred)
     };
-    let (nb, off, invd, b) = (&lv.nb, &lv.off, &lv.invd, &lv.b);
+    let (nb, invd, b) = (&lv.nb, &lv.invd, &lv.b);
+    let rows = Rows {
+        general: &lv.general,
+        off: &lv.off,
+    };
     chunks(exec, me, |s, c| {
         for (o, v) in c.iter_mut().enumerate() {
             let q = base + s + o;
-            let (n, a) = (&nb[q], &off[q]);
-            let mut t = b[q];
-            for k in 0..6 {
-                t -= a[k] * other[n[k] as usize];
-            }
-            *v = t * invd[q];
+            *v = rows.couple(b[q], q, &nb[q], other) * invd[q];
         }
     });
 }
@@ -429,6 +467,30 @@ fn first_sweep(exec: &Exec, lv: &mut Level) {
             *v = b[s + o] * invd[s + o];
         }
     });
+}
+
+/// Runs `f(first cell, [j, k], row)` for each x row of a grid of `n` cells (whole rows about
+/// UNIT a chunk, inline when one chunk covers the grid): cell coordinates without a division per
+/// cell.
+fn for_rows<T: Send>(
+    exec: &Exec,
+    data: &mut [T],
+    n: [usize; 3],
+    f: impl Fn(usize, [usize; 2], &mut [T]) + Sync + Send,
+) {
+    let nx = n[0];
+    let per = nx * UNIT.div_ceil(nx);
+    let run = |s: usize, c: &mut [T]| {
+        for (r, row) in c.chunks_mut(nx).enumerate() {
+            let rr = s / nx + r;
+            f(rr * nx, [rr % n[1], rr / n[1]], row);
+        }
+    };
+    if data.len() <= per {
+        run(0, data);
+    } else {
+        exec.chunks_mut(data, per, run);
+    }
 }
 
 /// Runs `f(first row, rows)` over `data` cut into whole rows of `row` elements, about UNIT a
@@ -477,7 +539,11 @@ fn restrict(exec: &Exec, f: &mut Level, c: &mut Level) {
     let (fnn, cn) = (f.n, c.n);
     let nred = f.nred;
     let (xr, xb) = f.x.split_at(nred + 1);
-    let (nb, off, diag, b, norm) = (&f.nb, &f.off, &f.diag, &f.b, &f.norm);
+    let (nb, diag, b, norm) = (&f.nb, &f.diag, &f.b, &f.norm);
+    let coupled = Rows {
+        general: &f.general,
+        off: &f.off,
+    };
     let (rows, cells) = (&f.rows, &f.cells);
     let (nx, cx) = (fnn[0], cn[0]);
     // x: each fine row's residuals into a line padded with one zero before and two after.
@@ -488,11 +554,7 @@ fn restrict(exec: &Exec, f: &mut Level, c: &mut Level) {
             let base = r * nx;
             line.fill(0.0);
             for q in rows[r] as usize..rows[r + 1] as usize {
-                let (n, a) = (&nb[q], &off[q]);
-                let mut t = b[q] - diag[q] * xr[q];
-                for k in 0..6 {
-                    t -= a[k] * xb[n[k] as usize];
-                }
+                let t = coupled.couple(b[q] - diag[q] * xr[q], q, &nb[q], xb);
                 line[cells[q] as usize - base + 1] = t * norm[q];
             }
             for (o, w) in out.iter_mut().zip(line.windows(4).step_by(2)) {
@@ -626,14 +688,13 @@ pub(super) fn fine_kinds(
     open: &[Vec<f32>; 3],
 ) -> Vec<u8> {
     let mut kind = vec![SOLID; n[0] * n[1] * n[2]];
-    chunks(exec, &mut kind, |s, kc| {
-        for (o, kv) in kc.iter_mut().enumerate() {
-            let c = s + o;
-            if compact[c] != NONE {
+    for_rows(exec, &mut kind, n, |c0, [j, k], row| {
+        for (i, kv) in row.iter_mut().enumerate() {
+            if compact[c0 + i] != NONE {
                 *kv = FLUID;
                 continue;
             }
-            let p = ijk(&n, c);
+            let p = [i, j, k];
             let mut any = false;
             for a in 0..3 {
                 let mut f = n;
@@ -653,8 +714,18 @@ mod tests {
     use super::*;
     use crate::math::rng::{hash4, unit};
 
+    /// The fine level's coupling of cell `c` to its neighbour in `slot`: -1, or -0.5 (a face a
+    /// solid cuts) for a fifth of them.
+    fn coupling(c: usize, slot: usize) -> f32 {
+        if unit(hash4(10, c as u64, slot as u64, 0)) < 0.2 {
+            -0.5
+        } else {
+            -1.0
+        }
+    }
+
     /// A fine level on an odd-sized grid (transfers clipped at every side) with 90% of its cells
-    /// liquid and unit couplings, its coarser levels, and random x and b.
+    /// liquid and the couplings of `coupling`, its coarser levels, and random x and b.
     fn two_levels(exec: &Exec, n: [usize; 3]) -> Vec<Level> {
         let cellsn = n[0] * n[1] * n[2];
         let u: Vec<f32> = (0..cellsn)
@@ -686,13 +757,14 @@ mod tests {
                 if p[a] > 0 {
                     diag[q] += 1.0;
                     if compact[c - strides[a]] != NONE {
-                        (nb[q][a], off[q][a]) = (compact[c - strides[a]], -1.0);
+                        (nb[q][a], off[q][a]) = (compact[c - strides[a]], coupling(c, a));
                     }
                 }
                 if p[a] + 1 < n[a] {
                     diag[q] += 1.0;
                     if compact[c + strides[a]] != NONE {
-                        (nb[q][a + 3], off[q][a + 3]) = (compact[c + strides[a]], -1.0);
+                        let slot = a + 3;
+                        (nb[q][slot], off[q][slot]) = (compact[c + strides[a]], coupling(c, slot));
                     }
                 }
             }
@@ -759,6 +831,65 @@ mod tests {
             .product()
     }
 
+    /// The cells beside `p`, slot by slot (-x -y -z +x +y +z; None outside the grid).
+    fn neighbours(n: &[usize; 3], p: [usize; 3]) -> [(usize, Option<usize>); 6] {
+        let strides = [1, n[0], n[0] * n[1]];
+        let c = p[0] + strides[1] * p[1] + strides[2] * p[2];
+        std::array::from_fn(|slot| {
+            let a = slot % 3;
+            let nc = if slot < 3 {
+                (p[a] > 0).then(|| c - strides[a])
+            } else {
+                (p[a] + 1 < n[a]).then(|| c + strides[a])
+            };
+            (slot, nc)
+        })
+    }
+
+    /// A sweep is a Gauss-Seidel update of one colour from the other: x_q = (b_q - sum_k a_qk
+    /// x_k) / d_q, with the fine system's couplings on the finest level (a fifth of them -0.5,
+    /// so about 70% of its rows are not unit ones) and -1 to every liquid neighbour on the coarser
+    /// ones; neighbours found from the cell kinds, summed in f64. 1e-5: a few f32 roundings of
+    /// sums of order 1 (the values are in [-0.5, 0.5], d at least 1/6).
+    #[test]
+    fn sweeps_are_gauss_seidel_with_the_levels_couplings() {
+        for workers in [1, 2] {
+            let exec = Exec::new(workers).unwrap();
+            for n in [[11usize, 7, 6], [40, 33, 21]] {
+                let mut levels = two_levels(&exec, n);
+                assert!(levels.len() >= 2 && levels[0].off.len() > levels[0].len / 2);
+                for (l, lv) in levels.iter_mut().enumerate() {
+                    for red in [true, false] {
+                        let want: Vec<f64> = (0..lv.len)
+                            .filter(|&q| (q < lv.nred) == red)
+                            .map(|q| {
+                                let c = lv.cells[q] as usize;
+                                let mut t = lv.b[q] as f64;
+                                for (slot, nc) in neighbours(&lv.n, ijk(&lv.n, c)) {
+                                    let Some(nc) = nc else { continue };
+                                    if lv.kind[nc] == FLUID {
+                                        let a = if l == 0 { coupling(c, slot) } else { -1.0 };
+                                        t -= a as f64 * lv.x[lv.map[nc] as usize] as f64;
+                                    }
+                                }
+                                t * lv.invd[q] as f64
+                            })
+                            .collect();
+                        sweep(&exec, lv, red);
+                        let first = if red { 0 } else { lv.nred };
+                        for (o, &w) in want.iter().enumerate() {
+                            let got = xq(lv, first + o) as f64;
+                            assert!(
+                                (got - w).abs() < 1e-5,
+                                "{n:?} level {l} red {red} {o}: {got} {w}"
+                            );
+                        }
+                    }
+                }
+            }
+        }
+    }
+
     /// x of unknown q of a level ([red, ghost, black, ghost]).
     fn xq(lv: &Level, q: usize) -> f32 {
         lv.x[q + (q >= lv.nred) as usize]
@@ -785,12 +916,13 @@ mod tests {
                 let fx: Vec<f32> = (0..f.len).map(|q| xq(f, q)).collect();
                 let res = |q: usize| {
                     let mut t = f.b[q] as f64 - f.diag[q] as f64 * fx[q] as f64;
-                    let other = if q < f.nred { f.nred } else { 0 };
-                    for k in 0..6 {
-                        let p = f.nb[q][k] as usize;
-                        // Ghost slots (missing neighbours) carry weight 0.
-                        if f.off[q][k] != 0.0 {
-                            t -= f.off[q][k] as f64 * fx[other + p] as f64;
+                    let p = ijk(&f.n, f.cells[q] as usize);
+                    for (slot, nc) in neighbours(&f.n, p) {
+                        let Some(nc) = nc else { continue };
+                        if f.kind[nc] == FLUID {
+                            let qn = f.map[nc] as usize;
+                            let qn = qn - (qn > f.nred) as usize;
+                            t -= coupling(f.cells[q] as usize, slot) as f64 * fx[qn] as f64;
                         }
                     }
                     t * f.norm[q] as f64

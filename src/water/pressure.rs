@@ -69,10 +69,10 @@ pub struct PressureSolver {
 /// returns the red count (0 without colours). Each run of rows lists its cells, the lists are
 /// joined in order and each run numbers its cells from its lists' places: the serial numbering,
 /// over the workers.
-fn number_unknowns(
+pub(super) fn number_unknowns(
     exec: &Exec,
     n: [usize; 3],
-    fluid: &[bool],
+    fluid: impl Fn(usize) -> bool + Sync,
     colours: bool,
     cells: &mut Vec<u32>,
     compact: &mut Vec<u32>,
@@ -84,7 +84,7 @@ fn number_unknowns(
         for r in rows {
             let (row, parity) = (r * nx, (r % ny + r / ny) & 1);
             for i in 0..nx {
-                if fluid[row + i] {
+                if fluid(row + i) {
                     let colour = if colours { (i + parity) & 1 } else { 0 };
                     l[colour].push((row + i) as u32);
                 }
@@ -182,7 +182,8 @@ impl PressureSolver {
         // each lexicographic (multigrid: each colour is updated from the other alone).
         let mg = pr.preconditioner == PressurePreconditioner::Multigrid;
         let mut numbering = std::mem::take(&mut self.compact);
-        let nred = number_unknowns(exec, dims.n, pr.fluid, mg, &mut self.cells, &mut numbering);
+        let fluid = |c: usize| pr.fluid[c];
+        let nred = number_unknowns(exec, dims.n, fluid, mg, &mut self.cells, &mut numbering);
         let compact = &numbering;
         let n = self.cells.len();
         let strides = [1usize, dims.n[0], dims.layer()];
@@ -327,46 +328,50 @@ impl PressureSolver {
             let lsize = f[0] * f[1];
             let (open, us) = (&pr.open[a], &pr.solid_vel.c[a]);
             let xf = &xf;
+            // One z layer of faces a chunk, walked row by row (no division per face).
             exec.chunks_mut2(&mut u.c[a], &mut valid[a], lsize, |s, uc, vc| {
                 let k = s / lsize;
-                for (o, (uf, vf)) in uc.iter_mut().zip(vc.iter_mut()).enumerate() {
-                    let mut ijk = [o % f[0], o / f[0], k];
-                    *vf = 0;
-                    if ijk[a] == 0 || ijk[a] == dims.n[a] {
-                        // Domain wall: closed, at rest.
-                        let inside = ijk[a].min(dims.n[a] - 1);
-                        ijk[a] = inside;
-                        let c = dims.cell(ijk[0], ijk[1], ijk[2]);
-                        if pr.fluid[c] {
-                            *uf = 0.0;
-                            *vf = 1;
+                let rows = uc.chunks_mut(f[0]).zip(vc.chunks_mut(f[0]));
+                for (j, (ur, vr)) in rows.enumerate() {
+                    for (i, (uf, vf)) in ur.iter_mut().zip(vr.iter_mut()).enumerate() {
+                        let mut ijk = [i, j, k];
+                        *vf = 0;
+                        if ijk[a] == 0 || ijk[a] == dims.n[a] {
+                            // Domain wall: closed, at rest.
+                            let inside = ijk[a].min(dims.n[a] - 1);
+                            ijk[a] = inside;
+                            let c = dims.cell(ijk[0], ijk[1], ijk[2]);
+                            if pr.fluid[c] {
+                                *uf = 0.0;
+                                *vf = 1;
+                            }
+                            continue;
                         }
-                        continue;
+                        let ch = dims.cell(ijk[0], ijk[1], ijk[2]);
+                        ijk[a] -= 1;
+                        let cl = dims.cell(ijk[0], ijk[1], ijk[2]);
+                        let (fl, fh) = (pr.fluid[cl], pr.fluid[ch]);
+                        if !fl && !fh {
+                            continue;
+                        }
+                        let fi = s + j * f[0] + i;
+                        let w = open[fi];
+                        *vf = 1;
+                        if w <= 0.0 {
+                            *uf = us[fi];
+                            continue;
+                        }
+                        let grad = if fl && fh {
+                            xf(ch) - xf(cl)
+                        } else if fl {
+                            let t = theta(pr.liquid_phi[cl], pr.liquid_phi[ch]) as f64;
+                            -xf(cl) / t
+                        } else {
+                            let t = theta(pr.liquid_phi[ch], pr.liquid_phi[cl]) as f64;
+                            xf(ch) / t
+                        };
+                        *uf = (*uf as f64 - grad) as f32;
                     }
-                    let ch = dims.cell(ijk[0], ijk[1], ijk[2]);
-                    ijk[a] -= 1;
-                    let cl = dims.cell(ijk[0], ijk[1], ijk[2]);
-                    let (fl, fh) = (pr.fluid[cl], pr.fluid[ch]);
-                    if !fl && !fh {
-                        continue;
-                    }
-                    let fi = s + o;
-                    let w = open[fi];
-                    *vf = 1;
-                    if w <= 0.0 {
-                        *uf = us[fi];
-                        continue;
-                    }
-                    let grad = if fl && fh {
-                        xf(ch) - xf(cl)
-                    } else if fl {
-                        let t = theta(pr.liquid_phi[cl], pr.liquid_phi[ch]) as f64;
-                        -xf(cl) / t
-                    } else {
-                        let t = theta(pr.liquid_phi[ch], pr.liquid_phi[cl]) as f64;
-                        xf(ch) / t
-                    };
-                    *uf = (*uf as f64 - grad) as f32;
                 }
             });
         }
@@ -686,7 +691,7 @@ mod tests {
                 let exec = Exec::new(workers).unwrap();
                 // Stale buffers, as a solver reuses them.
                 let (mut cells, mut compact) = (vec![7u32; 5], vec![3u32; 11]);
-                let r = number_unknowns(&exec, n, &fluid, colours, &mut cells, &mut compact);
+                let r = number_unknowns(&exec, n, |c| fluid[c], colours, &mut cells, &mut compact);
                 assert_eq!(
                     (r, &cells),
                     (nred, &want),
