@@ -785,12 +785,12 @@ fn liquid_phi(
                                         xp[a] = 2.0 * wall_at[a] - xp[a];
                                     }
                                 }
+                                // W = 0 beyond the kernel as a product, not a branch (taken
+                                // about half the time: mispredicted): adding 0 changes no sum.
                                 let s2 = (xp - cpos).norm_squared() * inv_r2;
-                                if s2 < 1.0 {
-                                    let w = (1.0 - s2).powi(3);
-                                    wsum += w;
-                                    xsum += xp * w;
-                                }
+                                let w = (1.0 - s2).max(0.0).powi(3);
+                                wsum += w;
+                                xsum += xp * w;
                                 // next submask of `walls` (ends after the empty mask)
                                 if m == 0 {
                                     break;
