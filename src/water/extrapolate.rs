@@ -5,17 +5,11 @@
 use super::grid::{Dims, Mac};
 use crate::par::Exec;
 
-/// The 6 neighbours of face `idx` in a face array of size `f`, in a fixed order.
+/// The 6 neighbours of face `idx` (at i, j, k) in a face array of size `f`, in a fixed order.
 #[inline]
 fn neighbours(f: [usize; 3], idx: usize) -> impl Iterator<Item = usize> {
-    let ijk = [idx % f[0], (idx / f[0]) % f[1], idx / (f[0] * f[1])];
-    neighbours_at(f, idx, ijk)
-}
-
-/// `neighbours` of face `idx` at `[i, j, k]`.
-#[inline]
-fn neighbours_at(f: [usize; 3], idx: usize, [i, j, k]: [usize; 3]) -> impl Iterator<Item = usize> {
     let lsize = f[0] * f[1];
+    let (i, j, k) = (idx % f[0], (idx / f[0]) % f[1], idx / lsize);
     [
         (i > 0).then(|| idx - 1),
         (i + 1 < f[0]).then(|| idx + 1),
@@ -34,22 +28,13 @@ pub fn extrapolate(exec: &Exec, dims: &Dims, u: &mut Mac, valid: &mut [Vec<u8>; 
         let f = dims.face_n(a);
         let lsize = f[0] * f[1];
         let (ua, va) = (&mut u.c[a], &mut valid[a]);
-        // First frontier: unknown faces with a known neighbour (a scan per z layer, in order,
-        // row by row: no division per face).
+        // First frontier: unknown faces with a known neighbour (a scan per z layer, in order).
         let mut frontier: Vec<u32> = {
             let vr = &*va;
             exec.map_ranges(vr.len(), lsize, |r| {
-                let k = r.start / lsize;
-                let mut out = Vec::new();
-                for j in 0..f[1] {
-                    for i in 0..f[0] {
-                        let idx = r.start + j * f[0] + i;
-                        if vr[idx] == 0 && neighbours_at(f, idx, [i, j, k]).any(|n| vr[n] != 0) {
-                            out.push(idx as u32);
-                        }
-                    }
-                }
-                out
+                r.filter(|&idx| vr[idx] == 0 && neighbours(f, idx).any(|n| vr[n] != 0))
+                    .map(|idx| idx as u32)
+                    .collect::<Vec<u32>>()
             })
             .concat()
         };
