@@ -469,33 +469,31 @@ fn first_sweep(exec: &Exec, lv: &mut Level) {
     });
 }
 
-/// Runs `f(first cell, [j, k], row)` for each x row of a grid of `n` cells (whole rows about
-/// UNIT a chunk, inline when one chunk covers the grid): cell coordinates without a division per
-/// cell.
+/// Runs `f(first cell, [j, k], row)` for each x row of a grid of `n` cells (`row_chunks`'
+/// chunks): cell coordinates without a division per cell.
 fn for_rows<T: Send>(
     exec: &Exec,
     data: &mut [T],
     n: [usize; 3],
-    f: impl Fn(usize, [usize; 2], &mut [T]) + Sync + Send,
+    f: impl Fn(usize, [usize; 2], &mut [T]) + Sync,
 ) {
     let nx = n[0];
-    let per = nx * UNIT.div_ceil(nx);
-    let run = |s: usize, c: &mut [T]| {
+    row_chunks(exec, data, nx, |r0, c| {
         for (r, row) in c.chunks_mut(nx).enumerate() {
-            let rr = s / nx + r;
+            let rr = r0 + r;
             f(rr * nx, [rr % n[1], rr / n[1]], row);
         }
-    };
-    if data.len() <= per {
-        run(0, data);
-    } else {
-        exec.chunks_mut(data, per, run);
-    }
+    });
 }
 
 /// Runs `f(first row, rows)` over `data` cut into whole rows of `row` elements, about UNIT a
 /// chunk, inline when one chunk covers it.
-fn row_chunks(exec: &Exec, data: &mut [f32], row: usize, f: impl Fn(usize, &mut [f32]) + Sync) {
+fn row_chunks<T: Send>(
+    exec: &Exec,
+    data: &mut [T],
+    row: usize,
+    f: impl Fn(usize, &mut [T]) + Sync,
+) {
     let per = row * UNIT.div_ceil(row);
     if data.len() <= per {
         f(0, data);
